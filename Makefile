@@ -1,0 +1,61 @@
+# The one entry point. `make demo` and `make test` set everything up themselves.
+SHELL := /bin/bash
+PYTHON_BOOT ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+SETUP_STAMP := $(VENV)/.setup-done
+SUNDIALS_HEADER := /usr/include/cvode/cvode.h
+BUILD_FMU := $(PY) fmu_common/build_fmu.py
+COMMON_SOURCES := $(wildcard fmu_common/*.c fmu_common/*.h fmu_common/*.py)
+
+# Every folder with a model.yaml is an FMU: product FMUs go to fmus/, test FMUs to build/test_fmus/.
+PRODUCT_DIRS := $(patsubst %/model.yaml,%,$(wildcard plant_src/model.yaml controller_src/*/model.yaml))
+TEST_FMU_DIRS := $(patsubst %/model.yaml,%,$(wildcard tests/fmus/*/model.yaml))
+product_fmu = fmus/$(shell sed -n 's/^identifier: *\([A-Za-z0-9_]*\).*/\1/p' $(1)/model.yaml).fmu
+test_fmu = build/test_fmus/$(shell sed -n 's/^identifier: *\([A-Za-z0-9_]*\).*/\1/p' $(1)/model.yaml).fmu
+PRODUCT_FMUS := $(foreach d,$(PRODUCT_DIRS),$(call product_fmu,$(d)))
+TEST_FMUS := $(foreach d,$(TEST_FMU_DIRS),$(call test_fmu,$(d)))
+
+.PHONY: fmus setup sundials test-fmus test demo bench validate clean
+fmus: $(PRODUCT_FMUS)
+
+setup: $(SETUP_STAMP) sundials
+
+$(SETUP_STAMP): pyproject.toml
+	$(PYTHON_BOOT) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -e '.[test]'
+	touch $@
+
+# Debian's SUNDIALS (static PIC archives) for the plant's internal CVODE.
+sundials:
+	@if [ ! -f $(SUNDIALS_HEADER) ]; then \
+	  echo "installing libsundials-dev"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq libsundials-dev; \
+	fi
+
+define fmu_rule
+$(2): $(1)/model.yaml $(wildcard $(1)/*.c $(1)/*.h) $(COMMON_SOURCES) | setup
+	$(BUILD_FMU) $(1) --out $(dir $(2))
+endef
+$(foreach d,$(PRODUCT_DIRS),$(eval $(call fmu_rule,$(d),$(call product_fmu,$(d)))))
+$(foreach d,$(TEST_FMU_DIRS),$(eval $(call fmu_rule,$(d),$(call test_fmu,$(d)))))
+
+test-fmus: $(TEST_FMUS)
+
+test: fmus test-fmus
+	$(PY) -m pytest -q
+
+demo: fmus
+	@if [ -f scenarios/walk_40s_damping.yaml ]; then \
+	  $(PY) -m orchestrator run scenarios/walk_40s_damping.yaml --out results/walk_40s_damping; \
+	else \
+	  $(PY) -m orchestrator run scenarios/stand.yaml --out results/stand; \
+	fi
+
+bench: fmus
+	$(PY) bench/run.py --out bench/results.json
+
+clean:
+	rm -rf build fmus/*.fmu results

@@ -1,0 +1,14 @@
+/* Variable-damping knee controller: internal state (plain data, part of every FMU state). */
+#ifndef DAMPING_KNEE_MODEL_H
+#define DAMPING_KNEE_MODEL_H
+
+#include "knee_signals.h"
+
+typedef struct ModelState {
+    int fsm_state;             /* 1..5 */
+    FilteredRate angle;        /* filtered knee angle and its filtered rate */
+    DurationTimer below_t12;   /* knee angle below t12_angle */
+    DurationTimer below_t23;   /* knee angle below t23_angle */
+} ModelState;
+
+#endif

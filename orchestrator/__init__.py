@@ -1,0 +1,20 @@
+"""FMI 2.0 co-simulation of a human-prosthesis plant with swappable controller FMUs.
+
+Modules, one job each:
+  scenario   YAML scenarios: load, validate, overrides, the resolved scenario
+  fmu        safe FMU extraction, model description, ports, instantiation
+  units      unit parsing and conversion factors for the wiring checks
+  wiring     connection, type, unit and step-size checks
+  sensors    the per-signal sensor chains
+  intent     human-intent schedules (walk, speed_cmd)
+  plant      the plant as Model Exchange (CVODE + events) or Co-Simulation
+  master     the co-simulation loop
+  recorder   result.csv written as the run goes
+  metrics    gait metrics from recorded signals
+  report     report.png
+  progress   terminal progress display
+  runner     run a scenario end to end: results folder, summary.json
+  cli        python -m orchestrator run | validate | info
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,44 @@
+/* xdot = -a*x + b*u; the CS interface advances with the exact zero-order-hold update. */
+#include <math.h>
+
+#include "fmu_glue.h"
+
+fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
+void model_free(FmuInstance *inst) { (void)inst; }
+fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
+fmi2Status model_exit_initialization(FmuInstance *inst) { return model_evaluate(inst); }
+fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
+
+fmi2Status model_evaluate(FmuInstance *inst) {
+    fmi2Real *r = inst->s.r;
+    r[VR_der_x_] = -r[VR_a] * r[VR_x] + r[VR_b] * r[VR_u];
+    return fmi2OK;
+}
+
+fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
+    fmi2Real *r = inst->s.r;
+    const double decay = exp(-r[VR_a] * h);
+    r[VR_x] = decay * r[VR_x] + r[VR_b] / r[VR_a] * (1.0 - decay) * r[VR_u];
+    inst->s.time = t + h;
+    return model_evaluate(inst);
+}
+
+fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) { (void)inst; (void)z; return fmi2OK; }
+
+fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
+    (void)inst;
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+fmi2Status model_completed_step(FmuInstance *inst, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate) {
+    (void)inst;
+    *enter_event_mode = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}

@@ -1,0 +1,9 @@
+/* Proportional controller for the orchestrator tests. */
+#ifndef MODEL_H
+#define MODEL_H
+
+typedef struct ModelState {
+    int unused; /* the model keeps everything in the variable table */
+} ModelState;
+
+#endif

@@ -1,0 +1,42 @@
+/* n counts the time events t_first + i*period; x integrates n, so a lost or late event shows in x. */
+#include "fmu_glue.h"
+
+fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
+void model_free(FmuInstance *inst) { (void)inst; }
+fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
+
+fmi2Status model_exit_initialization(FmuInstance *inst) {
+    inst->s.m.next_event = inst->s.r[VR_t_first];
+    return model_evaluate(inst);
+}
+
+fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
+
+fmi2Status model_evaluate(FmuInstance *inst) {
+    inst->s.r[VR_der_x_] = (fmi2Real)inst->s.i[VR_n];
+    return fmi2OK;
+}
+
+fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) { (void)inst; (void)z; return fmi2OK; }
+
+fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    if (inst->s.time >= inst->s.m.next_event - 1e-12) {
+        inst->s.i[VR_n] += 1;
+        inst->s.r[VR_last_event] = inst->s.time;
+        inst->s.m.next_event += inst->s.r[VR_period];
+    }
+    info->nextEventTimeDefined = fmi2True;
+    info->nextEventTime = inst->s.m.next_event;
+    return model_evaluate(inst);
+}
+
+fmi2Status model_completed_step(FmuInstance *inst, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate) {
+    (void)inst;
+    *enter_event_mode = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}
