@@ -36,7 +36,7 @@ sundials:
 	fi
 
 define fmu_rule
-$(2): $(1)/model.yaml $(wildcard $(1)/*.c $(1)/*.h) $(COMMON_SOURCES) | setup
+$(2): $(1)/model.yaml $(wildcard $(1)/*.c $(1)/*.h $(1)/../common/*.c $(1)/../common/*.h) $(COMMON_SOURCES) | setup
 	$(BUILD_FMU) $(1) --out $(dir $(2))
 endef
 $(foreach d,$(PRODUCT_DIRS),$(eval $(call fmu_rule,$(d),$(call product_fmu,$(d)))))

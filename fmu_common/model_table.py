@@ -137,7 +137,7 @@ def _check_variable(raw: Any, where: str) -> Variable:
     start = raw.get("start")
     if start is not None:
         if type_name == "Real":
-            start = to_si(start, unit, where)
+            start = _to_si(start, unit, where)
         elif type_name == "Integer" and not (isinstance(start, int) and not isinstance(start, bool)):
             raise TableError(f"{where}: Integer start must be an integer")
         elif type_name == "Boolean" and not isinstance(start, bool):
@@ -149,7 +149,7 @@ def _check_variable(raw: Any, where: str) -> Variable:
         if key in raw:
             if type_name not in ("Real", "Integer") or (key == "nominal" and type_name != "Real"):
                 raise TableError(f"{where}: '{key}' is not allowed for {type_name}")
-            bounds[key] = to_si(raw[key], unit, f"{where} {key}")
+            bounds[key] = _to_si(raw[key], unit, f"{where} {key}")
     if start is not None and type_name in ("Real", "Integer"):
         if "min" in bounds and start < bounds["min"] or "max" in bounds and start > bounds["max"]:
             raise TableError(f"{where}: start {start} outside [min, max]")
@@ -160,6 +160,13 @@ def _check_variable(raw: Any, where: str) -> Variable:
                     initial=initial, unit=unit, start=start, min=bounds.get("min"), max=bounds.get("max"),
                     nominal=bounds.get("nominal"), description=str(raw.get("description", "")),
                     derivative_of=derivative_of)
+
+
+def _to_si(value: Any, unit: str | None, where: str) -> float:
+    try:
+        return to_si(value, unit, where)
+    except ValueError as exc:
+        raise TableError(str(exc)) from None
 
 
 def load_table(folder: Path) -> ModelTable:

@@ -2,7 +2,8 @@
  * Each doStep samples the inputs at its start, updates the velocity estimate and the FSM (at most
  * one transition per sample), and outputs the damping command of the new state, to be held by the
  * master over the step. Angle thresholds and the damping law use the sampled angle; rate conditions
- * use the velocity estimate. */
+ * use the velocity estimate; the "for longer than" durations count from the later of the state's
+ * entry and the condition becoming true. */
 #include <math.h>
 
 #include "fmu_glue.h"
@@ -117,6 +118,10 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     if (next != m->fsm_state) {
         fmu_log(inst, fmi2OK, "logEvents", "t = %.4f s: state %d -> %d (%s)", t, m->fsm_state, next, rule);
         m->fsm_state = next;
+        /* Durations count within a state: a condition held over from the previous phase (e.g. the
+         * extended knee at the end of swing) must not fire the next rule at once. */
+        duration_update(&m->below_t12, 0);
+        duration_update(&m->below_t23, 0);
     }
     write_outputs(inst);
     return fmi2OK;

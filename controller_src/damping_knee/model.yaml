@@ -37,7 +37,7 @@ variables:
   - {name: t12_angle, causality: parameter, variability: tunable, unit: rad, start: 15 deg,
      description: "T12: knee angle below this ..."}
   - {name: t12_duration, causality: parameter, variability: tunable, unit: s, start: 0.05, min: 0,
-     description: "T12: ... for longer than this"}
+     description: "T12: ... for longer than this (counted within the state)"}
   - {name: t23_moment, causality: parameter, variability: tunable, unit: N.m/kg, start: 0.5,
      description: "T23 (mid to late stance): tube moment per body mass above this"}
   - {name: t23_velocity, causality: parameter, variability: tunable, unit: rad/s, start: 0,
@@ -45,7 +45,7 @@ variables:
   - {name: t23_angle, causality: parameter, variability: tunable, unit: rad, start: 15 deg,
      description: "T23: and knee angle below this ..."}
   - {name: t23_duration, causality: parameter, variability: tunable, unit: s, start: 0.1, min: 0,
-     description: "T23: ... for longer than this"}
+     description: "T23: ... for longer than this (counted within the state)"}
   - {name: t34_force, causality: parameter, variability: tunable, unit: N/N, start: 0.05,
      description: "T34 (late stance to swing flexion): tube force per body weight below this, or ..."}
   - {name: t34_angle, causality: parameter, variability: tunable, unit: rad, start: 15 deg,

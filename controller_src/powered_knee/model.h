@@ -1,0 +1,13 @@
+/* Powered knee FSM-impedance controller: internal state (plain data, part of every FMU state). */
+#ifndef POWERED_KNEE_MODEL_H
+#define POWERED_KNEE_MODEL_H
+
+#include "knee_signals.h"
+
+typedef struct ModelState {
+    int fsm_state;       /* 1..5 */
+    FilteredRate angle;  /* filtered knee angle and its rate */
+    FilteredRate moment; /* filtered normalized tube moment and its rate */
+} ModelState;
+
+#endif
