@@ -14,9 +14,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import re
+
 import yaml
 
 from orchestrator.errors import ScenarioError, suggest
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, also reading ``1e-6`` and ``2e5`` (no dot) as floats, as YAML 1.2 does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def safe_load(text: str) -> Value:
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 Value = Any
 
@@ -168,6 +184,8 @@ def _check_record(file: str, key: str, raw: Value, fields: dict[str, tuple]) -> 
             out[name] = _check(file, _join(key, name), raw[name], node)
         elif required:
             raise ScenarioError(file, _join(key, name), "missing", _describe(node))
+        elif node[0] == "record":
+            out[name] = _check_record(file, _join(key, name), {}, node[1])
         else:
             out[name] = copy.deepcopy(default)
     return out
@@ -334,7 +352,7 @@ def read_yaml(path: Path) -> dict[str, Value]:
     if not path.is_file():
         raise ScenarioError(str(path), "(file)", "scenario file not found", "an existing YAML file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = safe_load(path.read_text())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
@@ -398,7 +416,7 @@ def apply_sets(data: dict[str, Value], assignments: list[str]) -> None:
         if not sep or not key.strip():
             raise ScenarioError(origin, "(argument)", "no '=' in the assignment", "KEY=VALUE, e.g. stop_time=20")
         try:
-            value = yaml.safe_load(raw_value) if raw_value.strip() else ""
+            value = safe_load(raw_value) if raw_value.strip() else ""
         except yaml.YAMLError:
             value = raw_value
         _set_path(data, key.strip(), value, origin)

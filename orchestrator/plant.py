@@ -1,0 +1,326 @@
+"""The plant between communication points: Model Exchange with CVODE and FMI 2.0 events, or Co-Simulation.
+
+Model Exchange (``MePlant``):
+- CVODE (``fmpy.sundials.CVodeSolver``, BDF) with a CVODE stop time at each target, so the model is never
+  evaluated past a communication point or a time event and every interval ends exactly on it.
+- Inputs change only at communication points. A changed discrete input (Boolean, Integer, discrete Real) is
+  set in Event Mode; a changed continuous input in Continuous-Time Mode, after which the event indicators are
+  compared with those before the change. Either way the integrator restarts (``CVodeReInit``) there.
+- Events: time events (``nextEventTime``, the interval is cut there), state events (CVODE root finding, plus
+  a sign check of every indicator at each interval end with the FMI 2.0 domains z > 0 / z <= 0, so a crossing
+  that lands on a communication point is not lost), step events (``completedIntegratorStep``). Each runs the
+  event iteration (``newDiscreteStates`` until no new discrete states are needed), then the solver restarts.
+- ``terminateSimulation`` ends the run (PlantStop).
+Co-Simulation (``CsPlant``): ``doStep(t_k, h)`` with the inputs set at t_k.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from ctypes import POINTER, byref, c_double, c_int, c_void_p
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+from orchestrator.fmu import FmuFile, LogBook, instantiate
+
+TIME_EPS = 1e-12
+MAX_EVENTS_PER_INTERVAL = 10000
+
+
+class PlantStop(Exception):
+    """The plant ended the run: ``status`` is 'terminated' (the FMU asked) or 'failed'."""
+
+    def __init__(self, status: str, reason: str, time: float) -> None:
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+        self.time = time
+
+
+@dataclass
+class Event:
+    time: float
+    kind: str  # "time", "state", "step", "input"
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= TIME_EPS * max(1.0, abs(a), abs(b))
+
+
+class NoInput:
+    """CVodeSolver calls ``input.apply(t)`` in its root function; our inputs are held by the master."""
+
+    def apply(self, time: float, continuous: bool = True, discrete: bool = True, after_event: bool = False) -> None:
+        return None
+
+
+def _make_solver(nx: int, nz: int, fmu: FMU2Model, start: float, max_step: float, rtol: float) -> Any:
+    from fmpy.sundials import CVodeSolver
+    from fmpy.sundials.cvode import CV_ROOT_RETURN, CV_NORMAL, CVode, CVodeGetRootInfo, sundials_cvode
+    from fmpy.sundials.sundials_types import realtype
+
+    set_stop_time = sundials_cvode.CVodeSetStopTime
+    set_stop_time.argtypes = [c_void_p, realtype]
+    set_stop_time.restype = c_int
+
+    class StopTimeSolver(CVodeSolver):  # type: ignore[misc]
+        """CVodeSolver that stops exactly at ``t_next`` and turns model errors into a clean stop."""
+
+        failure: BaseException | None = None
+
+        def f(self, t: float, y: Any, ydot: Any, user_data: Any) -> int:
+            try:
+                return super().f(t, y, ydot, user_data)
+            except Exception as exc:  # an FMI error inside CVODE's callback: stop CVODE, re-raise after
+                self.failure = exc
+                return -1
+
+        def g(self, t: float, y: Any, gout: Any, user_data: Any) -> int:
+            try:
+                return super().g(t, y, gout, user_data)
+            except Exception as exc:
+                self.failure = exc
+                return -1
+
+        def advance(self, t_next: float) -> tuple[bool, np.ndarray, float]:
+            self.failure = None
+            if not self.discrete:
+                self.get_x(self.px, self.nx)
+            set_stop_time(self.cvode_mem, t_next)
+            t_ret = realtype(0.0)
+            flag = CVode(self.cvode_mem, t_next, self.x, byref(t_ret), CV_NORMAL)
+            if self.failure is not None:
+                raise self.failure
+            if not self.discrete:
+                self.set_x(self.px, self.nx)
+            roots = np.zeros(self.nz, dtype=np.int32)
+            if flag == CV_ROOT_RETURN:
+                CVodeGetRootInfo(self.cvode_mem, np.ctypeslib.as_ctypes(roots))
+            elif flag < 0:
+                info = self.error_info or (flag, "CVode", "", "")
+                raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
+            return flag == CV_ROOT_RETURN, roots, t_ret.value
+
+    return StopTimeSolver(nx=nx, nz=nz, get_x=fmu.getContinuousStates, set_x=fmu.setContinuousStates,
+                          get_dx=fmu.getDerivatives, get_z=fmu.getEventIndicators,
+                          get_nominals=fmu.getNominalsOfContinuousStates, set_time=fmu.setTime, input=NoInput(),
+                          startTime=start, maxStep=max_step, relativeTolerance=rtol, maxNumSteps=100000)
+
+
+class _PlantBase:
+    """Value access shared by both interfaces."""
+
+    instance: FMU2Model | FMU2Slave
+
+    def __init__(self, fmu: FmuFile, logbook: LogBook) -> None:
+        self.fmu = fmu
+        self.logbook = logbook
+        self.time = 0.0
+        self.events: list[Event] = []
+
+    def set_values(self, values: dict[str, Any]) -> None:
+        by_type: dict[str, tuple[list[int], list[Any]]] = {}
+        for name, value in values.items():
+            port = self.fmu.ports[name]
+            refs, vals = by_type.setdefault(port.type, ([], []))
+            refs.append(port.value_reference)
+            vals.append(value)
+        for kind, (refs, vals) in by_type.items():
+            if kind == "Real":
+                self.instance.setReal(refs, [float(v) for v in vals])
+            elif kind in ("Integer", "Enumeration"):
+                self.instance.setInteger(refs, [int(v) for v in vals])
+            elif kind == "Boolean":
+                self.instance.setBoolean(refs, [bool(v) for v in vals])
+            else:
+                self.instance.setString(refs, [str(v) for v in vals])
+
+    def reason(self, what: str, exc: BaseException) -> str:
+        detail = self.logbook.last_problem()
+        return f"{what}: {exc}" + (f" ({detail})" if detail else "")
+
+
+class MePlant(_PlantBase):
+    """The plant's Model Exchange interface integrated with CVODE between communication points."""
+
+    def __init__(self, fmu: FmuFile, logbook: LogBook, instance_name: str = "plant") -> None:
+        super().__init__(fmu, logbook)
+        self.instance = instantiate(fmu, "model_exchange", instance_name, logbook)
+        description = fmu.description
+        self.nx = description.numberOfContinuousStates
+        self.nz = description.numberOfEventIndicators
+        self.needs_completed_step = bool(description.modelExchange.needsCompletedIntegratorStep)
+        self.next_time_event: float | None = None
+        self.solver: Any = None
+        self.z_prev = np.zeros(self.nz)
+        self._z = np.zeros(self.nz)
+        self._discrete_inputs = {p.name for p in fmu.ports.values()
+                                 if p.causality == "input" and (p.type != "Real" or p.variability == "discrete")}
+        self.current_inputs: dict[str, Any] = {}
+
+    def initialize(self, parameters: dict[str, Any], inputs: dict[str, Any], start: float, stop: float,
+                   tolerance: float, max_step: float | None) -> None:
+        fmu = self.instance
+        fmu.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+        self.set_values(parameters)
+        fmu.enterInitializationMode()
+        self.set_values(inputs)
+        self.current_inputs = dict(inputs)
+        fmu.exitInitializationMode()
+        self.time = start
+        self._event_iteration()
+        fmu.enterContinuousTimeMode()
+        self.solver = _make_solver(self.nx, self.nz, fmu, start, max_step or math.inf, tolerance)
+        self.z_prev = self._indicators()
+
+    def _indicators(self) -> np.ndarray:
+        if self.nz:
+            self.instance.getEventIndicators(self._z.ctypes.data_as(POINTER(c_double)), self.nz)
+        return self._z.copy()
+
+    def _event_iteration(self) -> None:
+        """In Event Mode: newDiscreteStates until converged; raises PlantStop on terminate."""
+        while True:
+            (needed, terminate, _nominals_changed, _values_changed, defined,
+             next_time) = self.instance.newDiscreteStates()
+            if terminate:
+                raise PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s",
+                                self.time)
+            if not needed:
+                break
+        self.next_time_event = float(next_time) if defined else None
+
+    def _handle_event(self, kinds: list[str], on_event: Callable[[float], None] | None = None) -> None:
+        self.instance.enterEventMode()
+        self._event_iteration()
+        self.instance.enterContinuousTimeMode()
+        for kind in kinds:
+            self.events.append(Event(self.time, kind))
+        self.solver.reset(self.time)
+        self.z_prev = self._indicators()
+        if on_event is not None:
+            on_event(self.time)
+
+    def set_inputs(self, inputs: dict[str, Any]) -> None:
+        """Sets the inputs held over the next interval; restarts the integrator if any changed."""
+        changed = {name: value for name, value in inputs.items() if self.current_inputs.get(name) != value}
+        if not changed:
+            return
+        self.current_inputs.update(changed)
+        if any(name in self._discrete_inputs for name in changed):
+            self.instance.enterEventMode()
+            self.set_values(changed)
+            self._event_iteration()
+            self.instance.enterContinuousTimeMode()
+            self.events.append(Event(self.time, "input"))
+        else:
+            self.set_values(changed)
+            z_now = self._indicators()
+            if np.any((z_now > 0) != (self.z_prev > 0)):
+                self._handle_event(["input"])
+                return
+        self.solver.reset(self.time)
+        self.z_prev = self._indicators()
+
+    def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
+        """Integrates to exactly ``t_next``, handling every event on the way (and one that lands on t_next);
+        ``on_event(t)`` is called after each event strictly inside the interval."""
+        first = len(self.events)
+        count = 0
+        while True:
+            if _close(self.time, t_next) or self.time > t_next:
+                break
+            target = t_next
+            time_event = False
+            if self.next_time_event is not None and self.next_time_event <= t_next + TIME_EPS * max(1.0, t_next):
+                if not _close(self.next_time_event, t_next):
+                    target = max(self.next_time_event, self.time)
+                time_event = True
+            if _close(target, self.time):  # a time event due now: no integration needed
+                root, t_reached = False, self.time
+            else:
+                root, _roots, t_reached = self.solver.advance(target)
+            self.time = target if not root else t_reached
+            if not root and time_event and _close(self.time, t_next):
+                self.time = t_next
+            self.instance.setTime(self.time)
+            kinds: list[str] = []
+            if root:
+                kinds.append("state")
+                time_event = time_event and _close(self.time, target)
+            if self.needs_completed_step:
+                enter, terminate = self.instance.completedIntegratorStep()
+                if terminate:
+                    raise PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s",
+                                    self.time)
+                if enter:
+                    kinds.append("step")
+            if time_event:
+                kinds.append("time")
+            if not root and self.nz:
+                z_now = self._indicators()
+                if np.any((z_now > 0) != (self.z_prev > 0)):
+                    kinds.append("state")
+            if kinds:
+                self._handle_event(kinds, on_event if not _close(self.time, t_next) else None)
+                count += 1
+                if count > MAX_EVENTS_PER_INTERVAL:
+                    raise PlantStop("failed", f"more than {MAX_EVENTS_PER_INTERVAL} events before t = {t_next} s "
+                                    f"(chattering at t = {self.time:.9g} s?)", self.time)
+        self.time = t_next
+        self.instance.setTime(t_next)
+        return self.events[first:]
+
+    def terminate(self) -> None:
+        self.instance.terminate()
+
+    def free(self) -> None:
+        self.instance.freeInstance()
+
+
+class CsPlant(_PlantBase):
+    """The plant's own Co-Simulation interface: one doStep per communication interval."""
+
+    def __init__(self, fmu: FmuFile, logbook: LogBook, instance_name: str = "plant") -> None:
+        super().__init__(fmu, logbook)
+        self.instance = instantiate(fmu, "co_simulation", instance_name, logbook)
+        self.current_inputs: dict[str, Any] = {}
+
+    def initialize(self, parameters: dict[str, Any], inputs: dict[str, Any], start: float, stop: float,
+                   tolerance: float, max_step: float | None) -> None:
+        self.instance.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+        self.set_values(parameters)
+        self.instance.enterInitializationMode()
+        self.set_values(inputs)
+        self.current_inputs = dict(inputs)
+        self.instance.exitInitializationMode()
+        self.time = start
+
+    def set_inputs(self, inputs: dict[str, Any]) -> None:
+        changed = {name: value for name, value in inputs.items() if self.current_inputs.get(name) != value}
+        if changed:
+            self.set_values(changed)
+            self.current_inputs.update(changed)
+
+    def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
+        self.instance.doStep(currentCommunicationPoint=self.time, communicationStepSize=t_next - self.time)
+        self.time = t_next
+        return []
+
+    def terminate(self) -> None:
+        self.instance.terminate()
+
+    def free(self) -> None:
+        self.instance.freeInstance()
+
+
+def make_plant(fmu: FmuFile, interface: str, logbook: LogBook) -> MePlant | CsPlant:
+    return MePlant(fmu, logbook) if interface == "model_exchange" else CsPlant(fmu, logbook)
+
+
+__all__ = ["CsPlant", "Event", "FMICallException", "MePlant", "PlantStop", "make_plant"]

@@ -1,0 +1,167 @@
+"""Runs a scenario end to end: FMUs, checks, the master, result.csv, summary.json, report.png."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time as wallclock
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from orchestrator import metrics
+from orchestrator.errors import FmuError, ScenarioError, UserError
+from orchestrator.fmu import FmuFile, open_fmu
+from orchestrator.master import Master, RunResult
+from orchestrator.progress import Progress
+from orchestrator.recorder import Recorder
+from orchestrator.report import write_report
+from orchestrator.scenario import Scenario, load, resolved_yaml
+from orchestrator.wiring import PLANT, Plan, plan
+
+
+def open_fmus(scenario: Scenario) -> tuple[FmuFile, dict[str, FmuFile]]:
+    """Opens the plant and the controllers; a bad file is a ScenarioError naming its key."""
+    opened: list[FmuFile] = []
+    try:
+        try:
+            plant = open_fmu(scenario.plant_fmu)
+        except FmuError as exc:
+            raise ScenarioError(scenario.file, "plant.fmu", str(exc), "an FMI 2.0 FMU file") from None
+        opened.append(plant)
+        controllers: dict[str, FmuFile] = {}
+        for name, spec in scenario.controllers.items():
+            try:
+                controllers[name] = open_fmu(spec.fmu)
+            except FmuError as exc:
+                raise ScenarioError(scenario.file, f"controllers.{name}.fmu", str(exc), "an FMI 2.0 FMU file") from None
+            opened.append(controllers[name])
+        return plant, controllers
+    except BaseException:
+        for fmu in opened:
+            fmu.cleanup()
+        raise
+
+
+def prepare(scenario: Scenario) -> Plan:
+    plant, controllers = open_fmus(scenario)
+    try:
+        run_plan = plan(scenario, plant, controllers)
+    except BaseException:
+        for fmu in [plant, *controllers.values()]:
+            fmu.cleanup()
+        raise
+    for name in metrics.METRIC_SIGNALS:  # the gait metrics need these even if not asked for
+        if name not in run_plan.record and name in plant.ports and plant.ports[name].type in ("Real", "Boolean"):
+            run_plan.record.append(name)
+    return run_plan
+
+
+def _fmu_entry(fmu: FmuFile, interface: str) -> dict[str, Any]:
+    d = fmu.description
+    return {"path": str(fmu.path), "sha256": fmu.sha256, "model_name": d.modelName, "guid": d.guid,
+            "generation_tool": d.generationTool, "interface": interface}
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_clean(v) for v in value]
+    return value
+
+
+def write_summary(path: Path, summary: dict[str, Any]) -> None:
+    path.write_text(json.dumps(_clean(summary), indent=2) + "\n")
+
+
+def failure_summary(reason: str, scenario_name: str | None = None) -> dict[str, Any]:
+    """The summary of a run that could not start (scenario or FMU problem)."""
+    return {"status": "failed", "reason": reason, "scenario": scenario_name, "fall_time": None, "wall_time": 0.0,
+            "realtime_factor": None, "end_time": None, "fmus": {}, "metrics": {}}
+
+
+def run_plan(run: Plan, out_dir: Path, progress: bool | None = None) -> dict[str, Any]:
+    """Runs a checked plan, writing everything into ``out_dir``; returns the summary."""
+    scenario = run.scenario
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "scenario.yaml").write_text(resolved_yaml(scenario))
+    recorder = Recorder(out_dir / "result.csv", run.record)
+    display = Progress(enabled=progress)
+    started = wallclock.perf_counter()
+    try:
+        result: RunResult = Master(run, recorder, display).run()
+    finally:
+        display.close()
+    data = recorder.arrays()
+    summary: dict[str, Any] = {
+        "status": result.status,
+        "reason": result.reason,
+        "scenario": scenario.name,
+        "scenario_file": str(Path(scenario.file).resolve()),
+        "start_time": scenario.start_time,
+        "stop_time": scenario.stop_time,
+        "end_time": result.end_time,
+        "fall_time": result.fall_time,
+        "wall_time": round(result.wall_time, 4),
+        "realtime_factor": round((result.end_time - scenario.start_time) / result.wall_time, 3)
+        if result.wall_time > 0 else None,
+        "base_step": run.base_step,
+        "steps": result.steps,
+        "seed": scenario.seed,
+        "events": {"count": len(result.events), **Counter(e.kind for e in result.events)},
+        "fmus": {PLANT: _fmu_entry(run.plant, scenario.plant_interface),
+                 **{name: {**_fmu_entry(c.fmu, "co_simulation"), "step": c.step,
+                           "actuation_delay_steps": c.actuation_delay} for name, c in run.controllers.items()}},
+        "warnings": run.warnings,
+        "host": {"python": platform.python_version(), "machine": platform.machine()},
+        "metrics": {},
+    }
+    try:
+        m = scenario.metrics
+        summary["metrics"] = metrics.summarize(data, m["body_mass"], m["contact_threshold"], m["skip_strides"])
+        summary["stride_count"] = len(metrics.strides(data, m["body_mass"], m["contact_threshold"], m["skip_strides"]))
+    except Exception as exc:  # metrics must not hide the run's own status
+        summary["metrics_error"] = f"{type(exc).__name__}: {exc}"
+    write_summary(out_dir / "summary.json", summary)
+    if scenario.report:
+        try:
+            summary["report_panels"] = write_report(out_dir / "report.png", data,
+                                                    f"{scenario.name}: {result.status}")
+        except Exception as exc:
+            summary["report_error"] = f"{type(exc).__name__}: {exc}"
+        write_summary(out_dir / "summary.json", summary)
+    summary["total_wall_time"] = wallclock.perf_counter() - started
+    return summary
+
+
+def cleanup(run: Plan) -> None:
+    for fmu in [run.plant, *(c.fmu for c in run.controllers.values())]:
+        fmu.cleanup()
+
+
+def run_scenario(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,
+                 controllers: list[str] | None = None, progress: bool | None = None) -> dict[str, Any]:
+    """Loads, checks and runs a scenario. User mistakes raise UserError, after writing a failed summary.json
+    into ``out_dir`` when one was given."""
+    try:
+        scenario = load(path, sets, controllers)
+    except UserError as exc:
+        if out_dir is not None:
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            write_summary(Path(out_dir) / "summary.json", failure_summary(str(exc)))
+        raise
+    target = Path(out_dir) if out_dir is not None else Path("results") / scenario.name
+    try:
+        checked = prepare(scenario)
+    except UserError as exc:
+        target.mkdir(parents=True, exist_ok=True)
+        write_summary(target / "summary.json", failure_summary(str(exc), scenario.name))
+        raise
+    try:
+        return run_plan(checked, target, progress)
+    finally:
+        cleanup(checked)
