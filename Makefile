@@ -16,7 +16,7 @@ test_fmu = build/test_fmus/$(shell sed -n 's/^identifier: *\([A-Za-z0-9_]*\).*/\
 PRODUCT_FMUS := $(foreach d,$(PRODUCT_DIRS),$(call product_fmu,$(d)))
 TEST_FMUS := $(foreach d,$(TEST_FMU_DIRS),$(call test_fmu,$(d)))
 
-.PHONY: fmus setup sundials test-fmus test demo bench validate clean
+.PHONY: fmus setup sundials test-fmus test demo bench validate docs clean
 fmus: $(PRODUCT_FMUS)
 
 setup: $(SETUP_STAMP) sundials
@@ -43,6 +43,10 @@ $(foreach d,$(PRODUCT_DIRS),$(eval $(call fmu_rule,$(d),$(call product_fmu,$(d))
 $(foreach d,$(TEST_FMU_DIRS),$(eval $(call fmu_rule,$(d),$(call test_fmu,$(d)))))
 
 test-fmus: $(TEST_FMUS)
+
+# Port and parameter tables generated from the variable tables (a test checks they are current).
+docs: | setup
+	$(PY) fmu_common/document.py $(PRODUCT_DIRS) --out docs/fmus
 
 test: fmus test-fmus
 	$(PY) -m pytest -q

@@ -220,7 +220,12 @@ def markdown_table(table: ModelTable) -> str:
     for v in table.variables:
         if v.causality == "local":
             continue
-        start = "" if v.start is None else (f"{v.start:.6g}" if v.type == "Real" else str(v.start))
+        start = "" if v.start is None else (f"{v.start:.6g}" if v.type == "Real" else str(v.start).lower())
+        displays = UNITS[v.unit].display if v.unit else {}
+        if v.start and displays:
+            name, factor = next(iter(displays.items()))
+            start += f" ({v.start * factor:.6g} {name})"
         kind = v.causality if v.causality not in ("parameter",) else f"parameter ({v.variability})"
-        lines.append(f"| `{v.name}` | {kind} | {v.type} | {v.unit or ''} | {start} | {v.description} |")
+        description = v.description.replace("|", "\\|")
+        lines.append(f"| `{v.name}` | {kind} | {v.type} | {v.unit or ''} | {start} | {description} |")
     return "\n".join(lines) + "\n"
