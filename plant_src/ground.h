@@ -1,0 +1,15 @@
+/* Compliant ground contact of one point (ground.c). */
+#ifndef GROUND_H
+#define GROUND_H
+
+#include "plant.h"
+
+typedef struct {
+    double depth, fn, ft, du, stick_margin;
+    double stored, diss_normal, absorbed_tangential;
+    int sticking;
+} GroundContact;
+
+void ground_contact(const PlantParams *p, double y, double xdot, double ydot, double u, GroundContact *c);
+
+#endif

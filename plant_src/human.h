@@ -1,0 +1,21 @@
+/*
+ * Human side of the plant. The full human controller (state machine, reference trajectories, SLIP) is a
+ * later issue and goes into its own source file behind this interface; human_standin.c implements the
+ * stand-in used whenever human.enabled is false: external trunk forces plus the optional support.
+ */
+#ifndef HUMAN_H
+#define HUMAN_H
+
+#include "plant.h"
+
+typedef struct {
+    double tau[NJ];     /* generalized forces applied by the human on forward joints */
+    double qdd_ref[NJ]; /* accelerations prescribed for inverse joints */
+    double trunk_force[2]; /* intact-leg / support force on the trunk (x, y) */
+    int state;             /* human_state output */
+} HumanAction;
+
+void human_standin(const PlantParams *p, const PlantInputs *u, double t, const double q[NJ], const double qd[NJ],
+                   HumanAction *h);
+
+#endif

@@ -1,0 +1,304 @@
+# Variable table of the plant FMU: the single source of truth for its variables.
+# Value references, modelDescription.xml and docs/plant.md are generated from it.
+identifier: plant
+description: 'Reduced-order human-prosthesis plant (Driessen et al. 2023): planar hybrid multibody dynamics, compliant ground,
+  knee/ankle/socket devices'
+co_simulation: {}
+model_exchange: {}
+default_experiment:
+  start: 0
+  stop: 5
+  step: 0.005
+  tolerance: 1.0e-06
+event_indicators: 10
+sources:
+- model.c
+- plant.c
+- dynamics.c
+- ground.c
+- devices.c
+- human_standin.c
+- init.c
+- cs_cvode.c
+cflags: []
+link:
+- /usr/lib/x86_64-linux-gnu/libsundials_cvode.a
+- /usr/lib/x86_64-linux-gnu/libsundials_sunlinsoldense.a
+- /usr/lib/x86_64-linux-gnu/libsundials_sunmatrixdense.a
+- /usr/lib/x86_64-linux-gnu/libsundials_nvecserial.a
+variables:
+  - {name: gravity, type: Real, causality: parameter, variability: fixed, start: 9.81, description: gravitational acceleration g, unit: m/s2}
+  - {name: body.trunk.mass, type: Real, causality: parameter, variability: fixed, start: 62.5, description: trunk mass (Table 1), unit: kg, min: 0}
+  - {name: body.trunk.inertia, type: Real, causality: parameter, variability: fixed, start: 4.401, description: trunk inertia about its CoM (Table 1), unit: kg.m2, min: 0}
+  - {name: body.trunk.com_x, type: Real, causality: parameter, variability: fixed, start: 0 cm, description: trunk CoM x in the trunk_rot joint frame (Table 1), unit: m}
+  - {name: body.trunk.com_y, type: Real, causality: parameter, variability: fixed, start: 32.5 cm, description: trunk CoM y in the trunk_rot joint frame (Table 1), unit: m}
+  - {name: body.thigh.mass, type: Real, causality: parameter, variability: fixed, start: 9, description: thigh mass (Table 1), unit: kg, min: 0}
+  - {name: body.thigh.inertia, type: Real, causality: parameter, variability: fixed, start: 0.1337, description: thigh inertia about its CoM (Table 1), unit: kg.m2, min: 0}
+  - {name: body.thigh.com_x, type: Real, causality: parameter, variability: fixed, start: 0 cm, description: thigh CoM x in the hip joint frame (Table 1), unit: m}
+  - {name: body.thigh.com_y, type: Real, causality: parameter, variability: fixed, start: -18 cm, description: thigh CoM y in the hip joint frame (Table 1), unit: m}
+  - {name: body.calf.mass, type: Real, causality: parameter, variability: fixed, start: 2.8, description: calf mass (Table 1), unit: kg, min: 0}
+  - {name: body.calf.inertia, type: Real, causality: parameter, variability: fixed, start: 0.03, description: calf inertia about its CoM (Table 1), unit: kg.m2, min: 0}
+  - {name: body.calf.com_x, type: Real, causality: parameter, variability: fixed, start: -1 cm, description: calf CoM x in the knee joint frame (Table 1), unit: m}
+  - {name: body.calf.com_y, type: Real, causality: parameter, variability: fixed, start: -12 cm, description: calf CoM y in the knee joint frame (Table 1), unit: m}
+  - {name: body.foot.mass, type: Real, causality: parameter, variability: fixed, start: 0.7, description: foot mass (Table 1), unit: kg, min: 0}
+  - {name: body.foot.inertia, type: Real, causality: parameter, variability: fixed, start: 0.0018, description: foot inertia about its CoM (Table 1), unit: kg.m2, min: 0}
+  - {name: body.foot.com_x, type: Real, causality: parameter, variability: fixed, start: 6.25 cm, description: foot CoM x in the ankle joint frame (Table 1), unit: m}
+  - {name: body.foot.com_y, type: Real, causality: parameter, variability: fixed, start: -5.33 cm, description: foot CoM y in the ankle joint frame (Table 1), unit: m}
+  - {name: length.thigh, type: Real, causality: parameter, variability: fixed, start: 42 cm, description: 'thigh length l_thigh, hip to knee', unit: m, min: 0}
+  - {name: length.calf, type: Real, causality: parameter, variability: fixed, start: 28 cm, description: 'calf length l_calf, knee to tube sensor', unit: m, min: 0}
+  - {name: length.shank, type: Real, causality: parameter, variability: fixed, start: 42 cm, description: 'shank length l_shank, knee to ankle', unit: m, min: 0}
+  - {name: length.trunk, type: Real, causality: parameter, variability: fixed, start: 0.6 m, description: 'trunk length, hip to the top-of-trunk fall point ([S])', unit: m, min: 0}
+  - {name: foot.height, type: Real, causality: parameter, variability: fixed, start: 8 cm, description: 'y_foot: ankle height above the sole', unit: m, min: 0}
+  - {name: foot.heel_x, type: Real, causality: parameter, variability: fixed, start: -2.5 cm, description: 'x_heel: heel contact point x in the foot frame', unit: m}
+  - {name: foot.ball_x, type: Real, causality: parameter, variability: fixed, start: 15 cm, description: 'x_ball: ball contact point x in the foot frame', unit: m}
+  - {name: joint.trunk_x.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'trunk travel (prismatic x): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.trunk_y.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'trunk height (prismatic y): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.trunk_rot.mode, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'trunk rotation theta_t: 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.hip.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'hip (thigh relative to trunk): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.socket_y.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'socket pistoning (prismatic, halfway along the thigh): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.socket_rot.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'socket tilt (revolute, halfway along the thigh): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.knee.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'knee (theta_k = -q): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.tube_y.mode, type: Integer, causality: parameter, variability: fixed, start: 2, description: 'tube sensor extension (prismatic): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.tube_rot.mode, type: Integer, causality: parameter, variability: fixed, start: 2, description: 'tube sensor rotation: 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: joint.ankle.mode, type: Integer, causality: parameter, variability: fixed, start: 0, description: 'ankle (theta_a = -q): 0 forward, 1 inverse (follows q, qd and qdd_ref), 2 locked', min: 0, max: 2}
+  - {name: socket.enabled, type: Boolean, causality: parameter, variability: fixed, start: false, description: socket joints active (forward spring-dampers); locked otherwise}
+  - {name: socket.stiffness, type: Real, causality: parameter, variability: fixed, start: 73575, description: socket pistoning stiffness k = m g / 0.01 m, unit: N/m, min: 0}
+  - {name: socket.damping, type: Real, causality: parameter, variability: fixed, start: 4698, description: socket pistoning damping c = 2 sqrt(k m), unit: N.s/m, min: 0}
+  - {name: socket.rot_stiffness, type: Real, causality: parameter, variability: fixed, start: 4700, description: 'socket tilt stiffness (paper 4.7 kN m/rad; [S] 3750)', unit: N.m/rad, min: 0}
+  - {name: socket.rot_damping, type: Real, causality: parameter, variability: fixed, start: 530, description: socket tilt damping, unit: N.m.s/rad, min: 0}
+  - {name: ground.stiffness, type: Real, causality: parameter, variability: fixed, start: 200000.0, description: ground stiffness K, unit: N/m1.5, min: 0}
+  - {name: ground.damping, type: Real, causality: parameter, variability: fixed, start: 20000.0, description: ground damping D, unit: N.s/m1.5, min: 0}
+  - {name: ground.friction, type: Real, causality: parameter, variability: fixed, start: 0.5, description: ground friction coefficient mu, unit: '1', min: 0}
+  - {name: knee.device, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'knee device: 0 none (free joint with end stops), 1 variable damper, 2 powered drive train', min: 0, max: 2}
+  - {name: knee.spring_stiffness, type: Real, causality: parameter, variability: fixed, start: 1, description: 'damper knee: parallel spring k_k', unit: N.m/rad, min: 0}
+  - {name: knee.viscous_damping, type: Real, causality: parameter, variability: fixed, start: 0.2, description: 'damper knee: viscous friction c_k', unit: N.m.s/rad, min: 0}
+  - {name: knee.stiction_torque, type: Real, causality: parameter, variability: fixed, start: 0.1, description: 'damper knee: stiction amplitude (T_stic = a tanh(qd/v))', unit: N.m, min: 0}
+  - {name: knee.stiction_velocity, type: Real, causality: parameter, variability: fixed, start: 0.01, description: 'damper knee: stiction velocity scale v (tanh(100 qd))', unit: rad/s, min: 0}
+  - {name: knee.end_stop.extension_angle, type: Real, causality: parameter, variability: fixed, start: 3 deg, description: extension end stop engages for theta_k below this, unit: rad}
+  - {name: knee.end_stop.flexion_angle, type: Real, causality: parameter, variability: fixed, start: 115 deg, description: flexion end stop engages for theta_k above this, unit: rad}
+  - {name: knee.end_stop.thickness, type: Real, causality: parameter, variability: fixed, start: 2 deg, description: end stop thickness d, unit: rad, min: 1.0e-06}
+  - {name: knee.end_stop.torque_half, type: Real, causality: parameter, variability: fixed, start: 100, description: end stop torque at half compression T_half (0 disables the stops), unit: N.m, min: 0}
+  - {name: knee.end_stop.time_constant, type: Real, causality: parameter, variability: fixed, start: 0.01, description: end stop damping time constant t_c, unit: s, min: 0}
+  - {name: knee.end_stop.lambda_min, type: Real, causality: parameter, variability: fixed, start: 0.1, description: extension ratio below which the Neo-Hookean law is continued linearly (finite torque), unit: '1', min: 0.01, max: 1}
+  - {name: ankle.rest_angle, type: Real, causality: parameter, variability: fixed, start: 4 deg, description: passive ankle rest angle q8_0, unit: rad}
+  - {name: ankle.stiffness, type: Real, causality: parameter, variability: fixed, start: 450, description: passive ankle stiffness k_a (6 N m/rad/kg x 75 kg), unit: N.m/rad, min: 0}
+  - {name: ankle.damping, type: Real, causality: parameter, variability: fixed, start: 1, description: passive ankle damping c_a, unit: N.m.s/rad, min: 0}
+  - {name: motor.torque_constant, type: Real, causality: parameter, variability: fixed, start: 0.0369, description: 'powered knee: motor torque constant k_tau', unit: N.m/A, min: 0}
+  - {name: motor.resistance, type: Real, causality: parameter, variability: fixed, start: 0.608, description: 'powered knee: terminal resistance R', unit: Ohm, min: 1.0e-09}
+  - {name: motor.current_max, type: Real, causality: parameter, variability: fixed, start: 6.4, description: 'powered knee: maximum current I_max', unit: A, min: 0}
+  - {name: motor.voltage_max, type: Real, causality: parameter, variability: fixed, start: 24, description: 'powered knee: supply voltage U_max', unit: V, min: 0}
+  - {name: motor.inertia, type: Real, causality: parameter, variability: fixed, start: 2.2e-05, description: 'powered knee: rotor and fast-shaft inertia ([S])', unit: kg.m2, min: 1.0e-12}
+  - {name: gear.ratio, type: Real, causality: parameter, variability: fixed, start: 100, description: 'powered knee: strain-wave gear ratio n', unit: '1', min: 1.0e-09}
+  - {name: gear.forward.stiction, type: Real, causality: parameter, variability: fixed, start: 0.023, description: 'gear friction, forward driven: stiction (motor side)', unit: N.m, min: 0}
+  - {name: gear.forward.coulomb, type: Real, causality: parameter, variability: fixed, start: 0.02237, description: 'gear friction, forward driven: Coulomb torque (motor side)', unit: N.m, min: 0}
+  - {name: gear.forward.viscous, type: Real, causality: parameter, variability: fixed, start: 1.206e-05, description: 'gear friction, forward driven: viscous coefficient (motor side)', unit: N.m.s/rad, min: 0}
+  - {name: gear.forward.efficiency, type: Real, causality: parameter, variability: fixed, start: 0.8, description: 'gear efficiency, forward driven (load-dependent friction)', unit: '1', min: 0.01, max: 1}
+  - {name: gear.backward.stiction, type: Real, causality: parameter, variability: fixed, start: 0.023, description: 'gear friction, backward driven: stiction (motor side)', unit: N.m, min: 0}
+  - {name: gear.backward.coulomb, type: Real, causality: parameter, variability: fixed, start: 0.02237, description: 'gear friction, backward driven: Coulomb torque (motor side)', unit: N.m, min: 0}
+  - {name: gear.backward.viscous, type: Real, causality: parameter, variability: fixed, start: 1.206e-05, description: 'gear friction, backward driven: viscous coefficient (motor side)', unit: N.m.s/rad, min: 0}
+  - {name: gear.backward.efficiency, type: Real, causality: parameter, variability: fixed, start: 0.8, description: 'gear efficiency, backward driven (load-dependent friction)', unit: '1', min: 0.01, max: 1}
+  - {name: gear.stribeck_velocity, type: Real, causality: parameter, variability: fixed, start: 10, description: 'gear friction: Stribeck velocity of the stiction peak (motor side)', unit: rad/s, min: 0}
+  - {name: gear.smoothing_velocity, type: Real, causality: parameter, variability: fixed, start: 1, description: 'gear friction: tanh smoothing of the sign of the rotor speed', unit: rad/s, min: 0}
+  - {name: gear.power_smoothing, type: Real, causality: parameter, variability: fixed, start: 0.01, description: 'gear friction: smoothing of the forward/backward-driven switch', unit: W, min: 0}
+  - {name: drive.series_stiffness, type: Real, causality: parameter, variability: fixed, start: 1000, description: 'powered knee: series spring between gear and joint', unit: N.m/rad, min: 0}
+  - {name: drive.series_damping, type: Real, causality: parameter, variability: fixed, start: 30, description: 'powered knee: series damping between gear and joint', unit: N.m.s/rad, min: 0}
+  - {name: human.enabled, type: Boolean, causality: parameter, variability: fixed, start: false, description: 'human controller on (not yet available: the stand-in below is used)'}
+  - {name: human.support, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'stand-in support: 1 = half the weight up, trunk and hip held at zero, forward motion braked', min: 0, max: 1}
+  - {name: human.support.hip_stiffness, type: Real, causality: parameter, variability: fixed, start: 500, description: stand-in hip impedance stiffness (standing P_h), unit: N.m/rad, min: 0}
+  - {name: human.support.hip_damping, type: Real, causality: parameter, variability: fixed, start: 100, description: stand-in hip impedance damping D_h, unit: N.m.s/rad, min: 0}
+  - {name: human.support.trunk_stiffness, type: Real, causality: parameter, variability: fixed, start: 500, description: stand-in trunk impedance stiffness (forward trunk_rot only), unit: N.m/rad, min: 0}
+  - {name: human.support.trunk_damping, type: Real, causality: parameter, variability: fixed, start: 100, description: stand-in trunk impedance damping, unit: N.m.s/rad, min: 0}
+  - {name: human.support.brake_damping, type: Real, causality: parameter, variability: fixed, start: 50, description: stand-in braking of the trunk's forward speed (F_x = -c qd1), unit: N.s/m, min: 0}
+  - {name: init.mode, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'initial state: 0 as given by init.q/init.qd, 1 standing at rest in static equilibrium, 2 cyclic walking start (section 5.1)', min: 0, max: 2}
+  - {name: init.speed, type: Real, causality: parameter, variability: fixed, start: 1.1, description: 'init.mode 2: intended speed v_i (trunk starts at 1.2 v_i)', unit: m/s, min: 0}
+  - {name: init.q.trunk_x, type: Real, causality: parameter, variability: fixed, start: 0, description: initial trunk travel (prismatic x), unit: m}
+  - {name: init.q.trunk_y, type: Real, causality: parameter, variability: fixed, start: 0.92, description: initial trunk height (prismatic y), unit: m}
+  - {name: init.q.trunk_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: initial trunk rotation theta_t, unit: rad}
+  - {name: init.q.hip, type: Real, causality: parameter, variability: fixed, start: 0, description: initial hip (thigh relative to trunk), unit: rad}
+  - {name: init.q.socket_y, type: Real, causality: parameter, variability: fixed, start: 0, description: 'initial socket pistoning (prismatic, halfway along the thigh)', unit: m}
+  - {name: init.q.socket_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: 'initial socket tilt (revolute, halfway along the thigh)', unit: rad}
+  - {name: init.q.knee, type: Real, causality: parameter, variability: fixed, start: -3.5 deg, description: initial knee (theta_k = -q), unit: rad}
+  - {name: init.q.tube_y, type: Real, causality: parameter, variability: fixed, start: 0, description: initial tube sensor extension (prismatic), unit: m}
+  - {name: init.q.tube_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: initial tube sensor rotation, unit: rad}
+  - {name: init.q.ankle, type: Real, causality: parameter, variability: fixed, start: 3.5 deg, description: initial ankle (theta_a = -q), unit: rad}
+  - {name: init.qd.trunk_x, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of trunk travel (prismatic x), unit: m/s}
+  - {name: init.qd.trunk_y, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of trunk height (prismatic y), unit: m/s}
+  - {name: init.qd.trunk_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of trunk rotation theta_t, unit: rad/s}
+  - {name: init.qd.hip, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of hip (thigh relative to trunk), unit: rad/s}
+  - {name: init.qd.socket_y, type: Real, causality: parameter, variability: fixed, start: 0, description: 'initial rate of socket pistoning (prismatic, halfway along the thigh)', unit: m/s}
+  - {name: init.qd.socket_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: 'initial rate of socket tilt (revolute, halfway along the thigh)', unit: rad/s}
+  - {name: init.qd.knee, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of knee (theta_k = -q), unit: rad/s}
+  - {name: init.qd.tube_y, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of tube sensor extension (prismatic), unit: m/s}
+  - {name: init.qd.tube_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of tube sensor rotation, unit: rad/s}
+  - {name: init.qd.ankle, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of ankle (theta_a = -q), unit: rad/s}
+  - {name: stop_on_fall, type: Boolean, causality: parameter, variability: fixed, start: true, description: ask the host to terminate when a fall point touches the ground}
+  - {name: cs.rel_tol, type: Real, causality: parameter, variability: fixed, start: 1.0e-06, description: 'Co-Simulation: CVODE relative tolerance', unit: '1', min: 1.0e-14, max: 1}
+  - {name: cs.abs_tol, type: Real, causality: parameter, variability: fixed, start: 1.0e-08, description: 'Co-Simulation: CVODE absolute tolerance, scaled by each state''s nominal', unit: '1', min: 1.0e-16, max: 1}
+  - {name: cs.max_step, type: Real, causality: parameter, variability: fixed, start: 0, description: 'Co-Simulation: CVODE maximum step (0: none)', unit: s, min: 0}
+  - {name: knee_damping_cmd, type: Real, causality: input, start: 0, description: 'damper knee: commanded quadratic damping c (T_D = -c qd5 |qd5|)', unit: N.m.s2/rad2, min: 0}
+  - {name: knee_current_cmd, type: Real, causality: input, start: 0, description: 'powered knee: commanded motor current, positive = flexion torque', unit: A}
+  - {name: walk, type: Boolean, causality: input, start: false, description: 'human intent: walk (true) or stand'}
+  - {name: speed_cmd, type: Real, causality: input, start: 1.1, description: 'human intent: intended speed v_i', unit: m/s}
+  - {name: trunk_force_x_ext, type: Real, causality: input, start: 0, description: external horizontal force on the trunk (disturbance), unit: N}
+  - {name: trunk_force_y_ext, type: Real, causality: input, start: 0, description: external vertical force on the trunk (disturbance), unit: N}
+  - {name: torque_ext.trunk_x, type: Real, causality: input, start: 0, description: 'additional generalized force on trunk_x (tests, disturbances)', unit: N}
+  - {name: torque_ext.trunk_y, type: Real, causality: input, start: 0, description: 'additional generalized force on trunk_y (tests, disturbances)', unit: N}
+  - {name: torque_ext.trunk_rot, type: Real, causality: input, start: 0, description: 'additional generalized force on trunk_rot (tests, disturbances)', unit: N.m}
+  - {name: torque_ext.hip, type: Real, causality: input, start: 0, description: 'additional generalized force on hip (tests, disturbances)', unit: N.m}
+  - {name: torque_ext.socket_y, type: Real, causality: input, start: 0, description: 'additional generalized force on socket_y (tests, disturbances)', unit: N}
+  - {name: torque_ext.socket_rot, type: Real, causality: input, start: 0, description: 'additional generalized force on socket_rot (tests, disturbances)', unit: N.m}
+  - {name: torque_ext.knee, type: Real, causality: input, start: 0, description: 'additional generalized force on knee (tests, disturbances)', unit: N.m}
+  - {name: torque_ext.tube_y, type: Real, causality: input, start: 0, description: 'additional generalized force on tube_y (tests, disturbances)', unit: N}
+  - {name: torque_ext.tube_rot, type: Real, causality: input, start: 0, description: 'additional generalized force on tube_rot (tests, disturbances)', unit: N.m}
+  - {name: torque_ext.ankle, type: Real, causality: input, start: 0, description: 'additional generalized force on ankle (tests, disturbances)', unit: N.m}
+  - {name: qdd_ref.trunk_x, type: Real, causality: input, start: 0, description: prescribed acceleration of trunk_x when it is an inverse joint, unit: m/s2}
+  - {name: qdd_ref.trunk_y, type: Real, causality: input, start: 0, description: prescribed acceleration of trunk_y when it is an inverse joint, unit: m/s2}
+  - {name: qdd_ref.trunk_rot, type: Real, causality: input, start: 0, description: prescribed acceleration of trunk_rot when it is an inverse joint, unit: rad/s2}
+  - {name: qdd_ref.hip, type: Real, causality: input, start: 0, description: prescribed acceleration of hip when it is an inverse joint, unit: rad/s2}
+  - {name: qdd_ref.socket_y, type: Real, causality: input, start: 0, description: prescribed acceleration of socket_y when it is an inverse joint, unit: m/s2}
+  - {name: qdd_ref.socket_rot, type: Real, causality: input, start: 0, description: prescribed acceleration of socket_rot when it is an inverse joint, unit: rad/s2}
+  - {name: qdd_ref.knee, type: Real, causality: input, start: 0, description: prescribed acceleration of knee when it is an inverse joint, unit: rad/s2}
+  - {name: qdd_ref.tube_y, type: Real, causality: input, start: 0, description: prescribed acceleration of tube_y when it is an inverse joint, unit: m/s2}
+  - {name: qdd_ref.tube_rot, type: Real, causality: input, start: 0, description: prescribed acceleration of tube_rot when it is an inverse joint, unit: rad/s2}
+  - {name: qdd_ref.ankle, type: Real, causality: input, start: 0, description: prescribed acceleration of ankle when it is an inverse joint, unit: rad/s2}
+  - {name: q.trunk_x, type: Real, causality: output, unit: m, description: coordinate of trunk travel (prismatic x), nominal: 1}
+  - {name: q.trunk_y, type: Real, causality: output, unit: m, description: coordinate of trunk height (prismatic y), nominal: 1}
+  - {name: q.trunk_rot, type: Real, causality: output, unit: rad, description: coordinate of trunk rotation theta_t, nominal: 1}
+  - {name: q.hip, type: Real, causality: output, unit: rad, description: coordinate of hip (thigh relative to trunk), nominal: 1}
+  - {name: q.socket_y, type: Real, causality: output, unit: m, description: 'coordinate of socket pistoning (prismatic, halfway along the thigh)', nominal: 1}
+  - {name: q.socket_rot, type: Real, causality: output, unit: rad, description: 'coordinate of socket tilt (revolute, halfway along the thigh)', nominal: 1}
+  - {name: q.knee, type: Real, causality: output, unit: rad, description: coordinate of knee (theta_k = -q), nominal: 1}
+  - {name: q.tube_y, type: Real, causality: output, unit: m, description: coordinate of tube sensor extension (prismatic), nominal: 1}
+  - {name: q.tube_rot, type: Real, causality: output, unit: rad, description: coordinate of tube sensor rotation, nominal: 1}
+  - {name: q.ankle, type: Real, causality: output, unit: rad, description: coordinate of ankle (theta_a = -q), nominal: 1}
+  - {name: qd.trunk_x, type: Real, causality: output, unit: m/s, description: rate of trunk travel (prismatic x), nominal: 1}
+  - {name: qd.trunk_y, type: Real, causality: output, unit: m/s, description: rate of trunk height (prismatic y), nominal: 1}
+  - {name: qd.trunk_rot, type: Real, causality: output, unit: rad/s, description: rate of trunk rotation theta_t, nominal: 1}
+  - {name: qd.hip, type: Real, causality: output, unit: rad/s, description: rate of hip (thigh relative to trunk), nominal: 1}
+  - {name: qd.socket_y, type: Real, causality: output, unit: m/s, description: 'rate of socket pistoning (prismatic, halfway along the thigh)', nominal: 1}
+  - {name: qd.socket_rot, type: Real, causality: output, unit: rad/s, description: 'rate of socket tilt (revolute, halfway along the thigh)', nominal: 1}
+  - {name: qd.knee, type: Real, causality: output, unit: rad/s, description: rate of knee (theta_k = -q), nominal: 1}
+  - {name: qd.tube_y, type: Real, causality: output, unit: m/s, description: rate of tube sensor extension (prismatic), nominal: 1}
+  - {name: qd.tube_rot, type: Real, causality: output, unit: rad/s, description: rate of tube sensor rotation, nominal: 1}
+  - {name: qd.ankle, type: Real, causality: output, unit: rad/s, description: rate of ankle (theta_a = -q), nominal: 1}
+  - {name: contact.heel.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the heel point, nominal: 0.01}
+  - {name: contact.ball.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the ball point, nominal: 0.01}
+  - {name: contact.ankle.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the ankle point, nominal: 0.01}
+  - {name: contact.knee.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the knee point, nominal: 0.01}
+  - {name: contact.hip.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the hip point, nominal: 0.01}
+  - {name: contact.trunk_top.deformation, type: Real, causality: local, unit: m, description: tangential ground deformation state u at the trunk_top point, nominal: 0.01}
+  - {name: gear_angle, type: Real, causality: local, unit: rad, description: 'powered knee: gear output angle, flexion positive', nominal: 1}
+  - {name: motor_velocity, type: Real, causality: output, unit: rad/s, description: 'powered knee: rotor speed, positive in the knee-flexion direction (0 for other devices)', nominal: 100}
+  - {name: energy.ground_normal, type: Real, causality: output, unit: J, description: accumulated energy dissipated by the ground's normal damping, nominal: 100}
+  - {name: energy.ground_tangential, type: Real, causality: output, unit: J, description: 'accumulated energy absorbed by the tangential contact (friction, including momentarily stored deformation)', nominal: 100}
+  - {name: energy.knee_dissipated, type: Real, causality: output, unit: J, description: 'accumulated energy dissipated by the knee device (damper, friction, stops, gear, series damper)', nominal: 100}
+  - {name: energy.ankle_dissipated, type: Real, causality: output, unit: J, description: accumulated energy dissipated by the ankle damper, nominal: 100}
+  - {name: energy.socket_dissipated, type: Real, causality: output, unit: J, description: accumulated energy dissipated by the socket dampers, nominal: 100}
+  - {name: energy.motor_work, type: Real, causality: output, unit: J, description: 'accumulated energy mechanical work of the motor on the rotor, integral of k_tau I omega', nominal: 100}
+  - {name: energy.human_work, type: Real, causality: output, unit: J, description: accumulated energy work of the human side (support forces and impedances), nominal: 100}
+  - {name: energy.external_work, type: Real, causality: output, unit: J, description: accumulated energy work of the external forces and torque_ext inputs, nominal: 100}
+  - {name: energy.prescribed_work, type: Real, causality: output, unit: J, description: accumulated energy work of the prescribed (inverse) joints, nominal: 100}
+  - {name: energy.actuator_work, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of qd5 T_A', nominal: 100}
+  - {name: energy.rotor_positive, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of max(k_tau I omega, 0)', nominal: 100}
+  - {name: energy.rotor_negative, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of min(k_tau I omega, 0)', nominal: 100}
+  - {name: energy.electrical_positive, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of max(P_elec, 0)', nominal: 100}
+  - {name: energy.electrical_negative, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of min(P_elec, 0) (regenerable)', nominal: 100}
+  - {name: energy.joule, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of I^2 R', nominal: 100}
+  - {name: der(q.trunk_x), type: Real, causality: local, unit: m/s, derivative: q.trunk_x, description: derivative of q.trunk_x}
+  - {name: der(q.trunk_y), type: Real, causality: local, unit: m/s, derivative: q.trunk_y, description: derivative of q.trunk_y}
+  - {name: der(q.trunk_rot), type: Real, causality: local, unit: rad/s, derivative: q.trunk_rot, description: derivative of q.trunk_rot}
+  - {name: der(q.hip), type: Real, causality: local, unit: rad/s, derivative: q.hip, description: derivative of q.hip}
+  - {name: der(q.socket_y), type: Real, causality: local, unit: m/s, derivative: q.socket_y, description: derivative of q.socket_y}
+  - {name: der(q.socket_rot), type: Real, causality: local, unit: rad/s, derivative: q.socket_rot, description: derivative of q.socket_rot}
+  - {name: der(q.knee), type: Real, causality: local, unit: rad/s, derivative: q.knee, description: derivative of q.knee}
+  - {name: der(q.tube_y), type: Real, causality: local, unit: m/s, derivative: q.tube_y, description: derivative of q.tube_y}
+  - {name: der(q.tube_rot), type: Real, causality: local, unit: rad/s, derivative: q.tube_rot, description: derivative of q.tube_rot}
+  - {name: der(q.ankle), type: Real, causality: local, unit: rad/s, derivative: q.ankle, description: derivative of q.ankle}
+  - {name: der(qd.trunk_x), type: Real, causality: local, unit: m/s2, derivative: qd.trunk_x, description: acceleration of trunk_x}
+  - {name: der(qd.trunk_y), type: Real, causality: local, unit: m/s2, derivative: qd.trunk_y, description: acceleration of trunk_y}
+  - {name: der(qd.trunk_rot), type: Real, causality: local, unit: rad/s2, derivative: qd.trunk_rot, description: acceleration of trunk_rot}
+  - {name: der(qd.hip), type: Real, causality: local, unit: rad/s2, derivative: qd.hip, description: acceleration of hip}
+  - {name: der(qd.socket_y), type: Real, causality: local, unit: m/s2, derivative: qd.socket_y, description: acceleration of socket_y}
+  - {name: der(qd.socket_rot), type: Real, causality: local, unit: rad/s2, derivative: qd.socket_rot, description: acceleration of socket_rot}
+  - {name: der(qd.knee), type: Real, causality: local, unit: rad/s2, derivative: qd.knee, description: acceleration of knee}
+  - {name: der(qd.tube_y), type: Real, causality: local, unit: m/s2, derivative: qd.tube_y, description: acceleration of tube_y}
+  - {name: der(qd.tube_rot), type: Real, causality: local, unit: rad/s2, derivative: qd.tube_rot, description: acceleration of tube_rot}
+  - {name: der(qd.ankle), type: Real, causality: local, unit: rad/s2, derivative: qd.ankle, description: acceleration of ankle}
+  - {name: der(contact.heel.deformation), type: Real, causality: local, unit: m/s, derivative: contact.heel.deformation, description: derivative of the deformation state}
+  - {name: der(contact.ball.deformation), type: Real, causality: local, unit: m/s, derivative: contact.ball.deformation, description: derivative of the deformation state}
+  - {name: der(contact.ankle.deformation), type: Real, causality: local, unit: m/s, derivative: contact.ankle.deformation, description: derivative of the deformation state}
+  - {name: der(contact.knee.deformation), type: Real, causality: local, unit: m/s, derivative: contact.knee.deformation, description: derivative of the deformation state}
+  - {name: der(contact.hip.deformation), type: Real, causality: local, unit: m/s, derivative: contact.hip.deformation, description: derivative of the deformation state}
+  - {name: der(contact.trunk_top.deformation), type: Real, causality: local, unit: m/s, derivative: contact.trunk_top.deformation, description: derivative of the deformation state}
+  - {name: der(gear_angle), type: Real, causality: local, unit: rad/s, derivative: gear_angle, description: derivative of gear_angle}
+  - {name: der(motor_velocity), type: Real, causality: local, unit: rad/s2, derivative: motor_velocity, description: rotor acceleration}
+  - {name: der(energy.ground_normal), type: Real, causality: local, unit: W, derivative: energy.ground_normal, description: power of energy.ground_normal}
+  - {name: der(energy.ground_tangential), type: Real, causality: local, unit: W, derivative: energy.ground_tangential, description: power of energy.ground_tangential}
+  - {name: der(energy.knee_dissipated), type: Real, causality: local, unit: W, derivative: energy.knee_dissipated, description: power of energy.knee_dissipated}
+  - {name: der(energy.ankle_dissipated), type: Real, causality: local, unit: W, derivative: energy.ankle_dissipated, description: power of energy.ankle_dissipated}
+  - {name: der(energy.socket_dissipated), type: Real, causality: local, unit: W, derivative: energy.socket_dissipated, description: power of energy.socket_dissipated}
+  - {name: der(energy.motor_work), type: Real, causality: local, unit: W, derivative: energy.motor_work, description: power of energy.motor_work}
+  - {name: der(energy.human_work), type: Real, causality: local, unit: W, derivative: energy.human_work, description: power of energy.human_work}
+  - {name: der(energy.external_work), type: Real, causality: local, unit: W, derivative: energy.external_work, description: power of energy.external_work}
+  - {name: der(energy.prescribed_work), type: Real, causality: local, unit: W, derivative: energy.prescribed_work, description: power of energy.prescribed_work}
+  - {name: der(energy.actuator_work), type: Real, causality: local, unit: W, derivative: energy.actuator_work, description: power of energy.actuator_work}
+  - {name: der(energy.rotor_positive), type: Real, causality: local, unit: W, derivative: energy.rotor_positive, description: power of energy.rotor_positive}
+  - {name: der(energy.rotor_negative), type: Real, causality: local, unit: W, derivative: energy.rotor_negative, description: power of energy.rotor_negative}
+  - {name: der(energy.electrical_positive), type: Real, causality: local, unit: W, derivative: energy.electrical_positive, description: power of energy.electrical_positive}
+  - {name: der(energy.electrical_negative), type: Real, causality: local, unit: W, derivative: energy.electrical_negative, description: power of energy.electrical_negative}
+  - {name: der(energy.joule), type: Real, causality: local, unit: W, derivative: energy.joule, description: power of energy.joule}
+  - {name: knee_angle, type: Real, causality: output, description: 'theta_k = -q.knee, flexion positive', unit: rad}
+  - {name: knee_velocity, type: Real, causality: output, description: d(theta_k)/dt, unit: rad/s}
+  - {name: ankle_angle, type: Real, causality: output, description: theta_a = -q.ankle, unit: rad}
+  - {name: hip_angle, type: Real, causality: output, description: theta_h = q.trunk_rot + q.hip (absolute), unit: rad}
+  - {name: trunk_angle, type: Real, causality: output, description: theta_t = q.trunk_rot, unit: rad}
+  - {name: tube_force, type: Real, causality: output, description: 'F_u = -tau(tube_y), compression positive', unit: N}
+  - {name: tube_moment, type: Real, causality: output, description: M_u = -tau(tube_rot), unit: N.m}
+  - {name: knee_torque, type: Real, causality: output, description: T_k = tau_5 applied by the knee device (q convention), unit: N.m}
+  - {name: damper_torque, type: Real, causality: output, description: T_D = -c qd5 |qd5| (damper knee), unit: N.m}
+  - {name: actuator_torque, type: Real, causality: output, description: 'T_A, powered knee output torque (q convention)', unit: N.m}
+  - {name: end_stop_torque, type: Real, causality: output, description: knee end-stop torque (q convention), unit: N.m}
+  - {name: ankle_torque, type: Real, causality: output, description: T_a = -tau_8, unit: N.m}
+  - {name: motor_current, type: Real, causality: output, description: 'powered knee: motor current after current and voltage limits', unit: A}
+  - {name: motor_voltage, type: Real, causality: output, description: 'powered knee: terminal voltage R I + k_tau omega', unit: V}
+  - {name: electrical_power, type: Real, causality: output, description: 'powered knee: P_elec = I^2 R + I U_emf', unit: W}
+  - {name: rotor_power, type: Real, causality: output, description: 'powered knee: k_tau I omega', unit: W}
+  - {name: hip_x, type: Real, causality: output, description: hip x, unit: m}
+  - {name: hip_y, type: Real, causality: output, description: hip y, unit: m}
+  - {name: heel_x, type: Real, causality: output, description: heel point x, unit: m}
+  - {name: heel_y, type: Real, causality: output, description: heel point y, unit: m}
+  - {name: ball_x, type: Real, causality: output, description: ball point x, unit: m}
+  - {name: ball_y, type: Real, causality: output, description: ball point y, unit: m}
+  - {name: grf_x, type: Real, causality: output, description: 'ground reaction force on the foot (heel + ball), x', unit: N}
+  - {name: grf_y, type: Real, causality: output, description: 'ground reaction force on the foot (heel + ball), y', unit: N}
+  - {name: slip_force_x, type: Real, causality: output, description: 'intact-leg (SLIP) force on the trunk, x (stand-in: support/brake force)', unit: N}
+  - {name: slip_force_y, type: Real, causality: output, description: 'intact-leg (SLIP) force on the trunk, y (stand-in: support force)', unit: N}
+  - {name: human_state, type: Integer, causality: output, description: 'human controller state (0: stand-in, no human controller)', variability: discrete}
+  - {name: fallen, type: Boolean, causality: output, description: 'a fall point (ankle, knee, hip, top of trunk) touched the ground', variability: discrete}
+  - {name: torque.trunk_x, type: Real, causality: output, description: 'generalized force at trunk_x: applied (forward) or computed (inverse, locked)', unit: N}
+  - {name: torque.trunk_y, type: Real, causality: output, description: 'generalized force at trunk_y: applied (forward) or computed (inverse, locked)', unit: N}
+  - {name: torque.trunk_rot, type: Real, causality: output, description: 'generalized force at trunk_rot: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: torque.hip, type: Real, causality: output, description: 'generalized force at hip: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: torque.socket_y, type: Real, causality: output, description: 'generalized force at socket_y: applied (forward) or computed (inverse, locked)', unit: N}
+  - {name: torque.socket_rot, type: Real, causality: output, description: 'generalized force at socket_rot: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: torque.knee, type: Real, causality: output, description: 'generalized force at knee: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: torque.tube_y, type: Real, causality: output, description: 'generalized force at tube_y: applied (forward) or computed (inverse, locked)', unit: N}
+  - {name: torque.tube_rot, type: Real, causality: output, description: 'generalized force at tube_rot: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: torque.ankle, type: Real, causality: output, description: 'generalized force at ankle: applied (forward) or computed (inverse, locked)', unit: N.m}
+  - {name: contact.heel.normal_force, type: Real, causality: output, description: ground normal force at the heel point, unit: N}
+  - {name: contact.heel.tangential_force, type: Real, causality: output, description: ground tangential force at the heel point, unit: N}
+  - {name: contact.ball.normal_force, type: Real, causality: output, description: ground normal force at the ball point, unit: N}
+  - {name: contact.ball.tangential_force, type: Real, causality: output, description: ground tangential force at the ball point, unit: N}
+  - {name: contact.ankle.normal_force, type: Real, causality: output, description: ground normal force at the ankle point, unit: N}
+  - {name: contact.ankle.tangential_force, type: Real, causality: output, description: ground tangential force at the ankle point, unit: N}
+  - {name: contact.knee.normal_force, type: Real, causality: output, description: ground normal force at the knee point, unit: N}
+  - {name: contact.knee.tangential_force, type: Real, causality: output, description: ground tangential force at the knee point, unit: N}
+  - {name: contact.hip.normal_force, type: Real, causality: output, description: ground normal force at the hip point, unit: N}
+  - {name: contact.hip.tangential_force, type: Real, causality: output, description: ground tangential force at the hip point, unit: N}
+  - {name: contact.trunk_top.normal_force, type: Real, causality: output, description: ground normal force at the trunk_top point, unit: N}
+  - {name: contact.trunk_top.tangential_force, type: Real, causality: output, description: ground tangential force at the trunk_top point, unit: N}
+  - {name: energy.kinetic, type: Real, causality: output, description: kinetic energy of the chain, unit: J}
+  - {name: energy.potential, type: Real, causality: output, description: gravitational potential energy of the chain, unit: J}
+  - {name: energy.stored, type: Real, causality: output, description: 'elastic energy stored in ground, knee, ankle, socket and drive train', unit: J}
+  - {name: energy.initial, type: Real, causality: output, description: kinetic + potential + stored at the start, unit: J}
+  - {name: energy.residual, type: Real, causality: output, description: 'audit: kinetic + potential + stored - initial + absorbed - sources (should stay ~0)', unit: J}

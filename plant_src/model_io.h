@@ -1,0 +1,15 @@
+/* Shared between model.c and cs_cvode.c: access to the plant's variables in the FMU instance. */
+#ifndef MODEL_IO_H
+#define MODEL_IO_H
+
+#include "fmu_glue.h"
+
+void plant_read_inputs(const FmuInstance *inst, PlantInputs *u);
+void plant_read_states(const FmuInstance *inst, double x[NX]);
+void plant_write_states(FmuInstance *inst, const double x[NX]);
+int plant_evaluate_at(FmuInstance *inst, double t, const double x[NX], double dx[NX], PlantOutputs *o);
+fmi2Status plant_check_fall(FmuInstance *inst, const PlantOutputs *o, int *terminate);
+fmi2Status plant_update_outputs(FmuInstance *inst);
+void plant_cs_free(FmuInstance *inst);
+
+#endif
