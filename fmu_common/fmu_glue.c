@@ -132,6 +132,22 @@ static void load_start_values(FmuInstance *inst) {
     inst->s.outputs_stale = 1;
 }
 
+#ifdef MODEL_WITHOUT_WORKSPACE
+fmi2Status model_instantiate(FmuInstance *inst) {
+    (void)inst;
+    return fmi2OK;
+}
+void model_free(FmuInstance *inst) { (void)inst; }
+fmi2Status model_reset(FmuInstance *inst) {
+    (void)inst;
+    return fmi2OK;
+}
+fmi2Status model_state_restored(FmuInstance *inst) {
+    (void)inst;
+    return fmi2OK;
+}
+#endif
+
 /* ---- common functions ------------------------------------------------------------------------------ */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }

@@ -76,6 +76,8 @@ fmi2Status fmu_error(const FmuInstance *inst, const char *format, ...)
     ;
 
 /* ---- hooks every model.c implements ------------------------------------------------------------ */
+/* A model without a workspace defines MODEL_WITHOUT_WORKSPACE in model.h; the glue then supplies
+ * model_instantiate, model_free, model_reset and model_state_restored as no-ops. */
 fmi2Status model_instantiate(FmuInstance *inst);          /* allocate inst->workspace if needed */
 void model_free(FmuInstance *inst);                      /* release inst->workspace */
 fmi2Status model_reset(FmuInstance *inst);               /* start values are already restored */

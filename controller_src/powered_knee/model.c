@@ -70,18 +70,6 @@ static void write_outputs(FmuInstance *inst) {
     inst->s.r[VR_knee_velocity_estimate] = inst->s.m.angle.rate;
 }
 
-fmi2Status model_instantiate(FmuInstance *inst) {
-    (void)inst;
-    return fmi2OK;
-}
-
-void model_free(FmuInstance *inst) { (void)inst; }
-
-fmi2Status model_reset(FmuInstance *inst) {
-    (void)inst;
-    return fmi2OK;
-}
-
 fmi2Status model_exit_initialization(FmuInstance *inst) {
     ModelState *m = &inst->s.m;
     m->fsm_state = inst->s.i[VR_initial_state];
@@ -98,11 +86,6 @@ fmi2Status model_evaluate(FmuInstance *inst) {
         inst->s.m.angle.rate = 0.0;
         write_outputs(inst);
     }
-    return fmi2OK;
-}
-
-fmi2Status model_state_restored(FmuInstance *inst) {
-    (void)inst;
     return fmi2OK;
 }
 

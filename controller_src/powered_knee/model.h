@@ -4,6 +4,8 @@
 
 #include "knee_signals.h"
 
+#define MODEL_WITHOUT_WORKSPACE /* the glue supplies the lifecycle hooks */
+
 typedef struct ModelState {
     int fsm_state;       /* 1..5 */
     FilteredRate angle;  /* filtered knee angle and its rate */

@@ -1,18 +1,6 @@
 /* Toolchain test: a harmonic oscillator with state and time events, for the glue's ME calls. */
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) {
-    (void)inst;
-    return fmi2OK;
-}
-
-void model_free(FmuInstance *inst) { (void)inst; }
-
-fmi2Status model_reset(FmuInstance *inst) {
-    (void)inst;
-    return fmi2OK;
-}
-
 fmi2Status model_exit_initialization(FmuInstance *inst) {
     inst->s.m.last_sign = inst->s.r[VR_x] >= 0 ? 1.0 : -1.0;
     return fmi2OK;
@@ -24,11 +12,6 @@ fmi2Status model_evaluate(FmuInstance *inst) {
     inst->s.r[VR_der_v_] = -omega * omega * inst->s.r[VR_x];
     inst->s.i[VR_crossings] = inst->s.m.crossings;
     inst->s.b[VR_switched] = inst->s.m.switched;
-    return fmi2OK;
-}
-
-fmi2Status model_state_restored(FmuInstance *inst) {
-    (void)inst;
     return fmi2OK;
 }
 

@@ -1,6 +1,8 @@
 #ifndef GLUE_OSCILLATOR_MODEL_H
 #define GLUE_OSCILLATOR_MODEL_H
 
+#define MODEL_WITHOUT_WORKSPACE /* the glue supplies the lifecycle hooks */
+
 typedef struct ModelState {
     int crossings;
     int switched;
