@@ -326,53 +326,30 @@ static fmi2Status check_settable(FmuInstance *inst, const char *function, const 
         return fmu_error(inst, "%s: unknown value reference %u (this FMU has %u %s variables)", function,  \
                          (unsigned)vr[k], (unsigned)(count), type_name)
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+/* Checks a get call and brings the outputs up to date; the caller then copies the values. */
+static fmi2Status prepare_get(FmuInstance *inst, const char *function, const fmi2ValueReference vr[], size_t nvr,
+                              const void *value, size_t count, const char *type_name) {
     size_t k;
-    fmi2Status status;
-    CHECK("fmi2GetReal", MODES_READABLE);
-    CHECK_ARRAYS("fmi2GetReal");
-    for (k = 0; k < nvr; k++) CHECK_VR("fmi2GetReal", N_REAL, "Real");
-    status = evaluate_if_stale(inst);
-    if (status > fmi2Warning) return status;
-    for (k = 0; k < nvr; k++) value[k] = inst->s.r[vr[k]];
-    return status;
+    CHECK_ARRAYS(function);
+    for (k = 0; k < nvr; k++) CHECK_VR(function, count, type_name);
+    return evaluate_if_stale(inst);
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    size_t k;
-    fmi2Status status;
-    CHECK("fmi2GetInteger", MODES_READABLE);
-    CHECK_ARRAYS("fmi2GetInteger");
-    for (k = 0; k < nvr; k++) CHECK_VR("fmi2GetInteger", N_INTEGER, "Integer");
-    status = evaluate_if_stale(inst);
-    if (status > fmi2Warning) return status;
-    for (k = 0; k < nvr; k++) value[k] = inst->s.i[vr[k]];
-    return status;
-}
+#define GET_FUNCTION(Type, field, count)                                                                   \
+    fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2##Type value[]) { \
+        size_t k;                                                                                           \
+        fmi2Status status;                                                                                  \
+        CHECK("fmi2Get" #Type, MODES_READABLE);                                                             \
+        status = prepare_get(inst, "fmi2Get" #Type, vr, nvr, value, count, #Type);                         \
+        if (status > fmi2Warning) return status;                                                            \
+        for (k = 0; k < nvr; k++) value[k] = inst->s.field[vr[k]];                                          \
+        return status;                                                                                      \
+    }
 
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    size_t k;
-    fmi2Status status;
-    CHECK("fmi2GetBoolean", MODES_READABLE);
-    CHECK_ARRAYS("fmi2GetBoolean");
-    for (k = 0; k < nvr; k++) CHECK_VR("fmi2GetBoolean", N_BOOLEAN, "Boolean");
-    status = evaluate_if_stale(inst);
-    if (status > fmi2Warning) return status;
-    for (k = 0; k < nvr; k++) value[k] = inst->s.b[vr[k]];
-    return status;
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    size_t k;
-    fmi2Status status;
-    CHECK("fmi2GetString", MODES_READABLE);
-    CHECK_ARRAYS("fmi2GetString");
-    for (k = 0; k < nvr; k++) CHECK_VR("fmi2GetString", N_STRING, "String");
-    status = evaluate_if_stale(inst);
-    if (status > fmi2Warning) return status;
-    for (k = 0; k < nvr; k++) value[k] = inst->s.s[vr[k]];
-    return status;
-}
+GET_FUNCTION(Real, r, N_REAL)
+GET_FUNCTION(Integer, i, N_INTEGER)
+GET_FUNCTION(Boolean, b, N_BOOLEAN)
+GET_FUNCTION(String, s, N_STRING)
 
 /* All values are checked before any is written, so a rejected call changes nothing. */
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
