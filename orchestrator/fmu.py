@@ -152,22 +152,49 @@ def open_fmu(path: Path | str) -> FmuFile:
         raise
 
 
+# FMPy's formatting proxy (fmpy.logging.addLoggerProxy) forwards every FMU's messages to one global
+# logger: the last one registered. So there is one logger for the whole process, kept alive for its
+# lifetime, and it dispatches on the componentEnvironment pointer that each LogBook gives its FMU.
+_LOGBOOKS: dict[int, "LogBook"] = {}
+_next_logbook_id = 1
+
+
+def _dispatch(component: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
+    book = _LOGBOOKS.get(int(component or 0))
+    if book is not None:
+        book._log(component, instance, status, category, message)
+    else:  # an FMU instantiated with FMPy's default callbacks: print, as FMPy would
+        print(f"[{LOG_LABELS[min(int(status), 5)]}] {message.decode('utf-8', errors='replace') if message else ''}")
+
+
+_PROCESS_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+
+
 class LogBook:
     """Collects an FMU instance's log messages; the last errors explain a failed call."""
 
     def __init__(self, name: str, echo: bool = False) -> None:
+        global _next_logbook_id
         self.name = name
         self.echo = echo
         self.messages: list[tuple[int, str, str]] = []
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.logger = _PROCESS_LOGGER
         from fmpy import calloc, free
 
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.key = _next_logbook_id
+        _next_logbook_id += 1
+        self.callbacks.componentEnvironment = self.key
+        _LOGBOOKS[self.key] = self
         from fmpy.logging import addLoggerProxy
 
         addLoggerProxy(byref(self.callbacks))
+
+    def close(self) -> None:
+        """Stops collecting (after the FMU instance is freed)."""
+        _LOGBOOKS.pop(self.key, None)
 
     def _log(self, component: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
         text = message.decode("utf-8", errors="replace") if message else ""

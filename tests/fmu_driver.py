@@ -6,7 +6,6 @@ Tests use it where they need each FMI call's status and message; whole runs use 
 from __future__ import annotations
 
 import shutil
-from ctypes import byref
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +14,6 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
-from fmpy.logging import addLoggerProxy
 
 
 class FmuDriver:
@@ -32,14 +30,16 @@ class FmuDriver:
         self.fmu = cls(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
                        modelIdentifier=block.modelIdentifier, instanceName=instance_name)
 
+        # Our FMUs pass the logger a finished message with '%' doubled and no arguments, so no
+        # formatting proxy is needed. FMPy's proxy (fmpy.logging.addLoggerProxy) keeps one global
+        # logger for the whole process, which would dangle once this driver is gone.
         def log(_env: Any, _name: bytes, status: int, category: bytes, message: bytes) -> None:
-            self.messages.append((status, category.decode(), message.decode()))
+            self.messages.append((status, category.decode(), message.decode().replace("%%", "%")))
 
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._callbacks))
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
 
     def initialize(self, start_values: dict[str, float | int | bool] | None = None, start_time: float = 0.0) -> None:
