@@ -184,7 +184,7 @@ def _check_record(file: str, key: str, raw: Value, fields: dict[str, tuple]) -> 
             out[name] = _check(file, _join(key, name), raw[name], node)
         elif required:
             raise ScenarioError(file, _join(key, name), "missing", _describe(node))
-        elif node[0] == "record":
+        elif node[0] == "record" and default is not None:
             out[name] = _check_record(file, _join(key, name), {}, node[1])
         else:
             out[name] = copy.deepcopy(default)

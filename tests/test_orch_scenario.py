@@ -1,0 +1,155 @@
+"""Scenario files: validation messages (file, key, expectation, typo suggestion), overrides, resolved output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import test_fmu
+from orchestrator.errors import ScenarioError
+from orchestrator.recorder import read_csv
+from orchestrator.runner import run_scenario
+from orchestrator.scenario import load
+
+
+@pytest.fixture(scope="module")
+def fmus() -> dict[str, Path]:
+    return {"plant": test_fmu("orch_first_order"), "ctrl": test_fmu("orch_p_controller")}
+
+
+def _base(fmus: dict[str, Path]) -> dict:
+    return {"plant": {"fmu": str(fmus["plant"])},
+            "controllers": {"ctrl": {"fmu": str(fmus["ctrl"])}},
+            "connections": [{"from": "plant.x", "to": "ctrl.y"}, {"from": "ctrl.u", "to": "plant.u"}],
+            "stop_time": 0.1, "report": False}
+
+
+def _write(tmp_path: Path, data: dict | str, name: str = "scenario.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+    return path
+
+
+def _error(path: Path, **kwargs) -> ScenarioError:
+    with pytest.raises(ScenarioError) as info:
+        load(path, **kwargs)
+    return info.value
+
+
+def test_unknown_top_level_key_suggests(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    data["stop_tme"] = data.pop("stop_time")
+    error = _error(_write(tmp_path, data))
+    text = str(error)
+    assert str(tmp_path / "scenario.yaml") in text
+    assert "stop_tme: unknown key" in text
+    assert "did you mean 'stop_time'" in text
+    assert "expected one of" in text
+
+
+def test_unknown_nested_key_suggests(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    data["controllers"]["ctrl"]["paramters"] = {"K": 1.0}
+    error = _error(_write(tmp_path, data))
+    assert error.key == "controllers.ctrl.paramters"
+    assert error.suggestion == "parameters"
+
+
+def test_missing_and_mistyped_values(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    del data["plant"]["fmu"]
+    error = _error(_write(tmp_path, data))
+    assert (error.key, error.problem) == ("plant.fmu", "missing")
+    data = _base(fmus)
+    data["stop_time"] = "soon"
+    error = _error(_write(tmp_path, data))
+    assert error.key == "stop_time" and error.expected == "a positive number"
+    data = _base(fmus)
+    data["controllers"]["ctrl"]["actuation_delay"] = 1.5
+    assert _error(_write(tmp_path, data)).key == "controllers.ctrl.actuation_delay"
+
+
+def test_unknown_sensor_stage_suggests(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    data["sensors"] = {"x": [{"type": "quantise", "counts_per_rev": 4096}]}
+    error = _error(_write(tmp_path, data))
+    assert error.key == "sensors.x[0].type" and error.suggestion == "quantize"
+    data["sensors"] = {"x": [{"type": "quantize", "counts_per_rev": 4096, "lsb": 0.1}]}
+    assert "exactly one of counts_per_rev and lsb" in str(_error(_write(tmp_path, data)))
+
+
+def test_intent_items_checked(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    data["intent"] = {"u": [{"at": 0.5, "value": 1.0}, {"at": 0.2, "value": 2.0}]}
+    assert "before the previous item ends" in str(_error(_write(tmp_path, data)))
+    data["intent"] = {"u": [{"ramp": [0.5, 0.2], "value": 1.0}]}
+    assert _error(_write(tmp_path, data)).key == "intent.u[0].ramp"
+
+
+def test_invalid_yaml_names_the_line(tmp_path: Path) -> None:
+    error = _error(_write(tmp_path, "plant: {fmu: a.fmu\nstop_time: 1\n"))
+    assert error.key.startswith("line ")
+    assert "not valid YAML" in str(error)
+
+
+def test_missing_scenario_file(tmp_path: Path) -> None:
+    assert "scenario file not found" in str(_error(tmp_path / "nope.yaml"))
+
+
+def test_set_overrides_and_typos(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    path = _write(tmp_path, _base(fmus))
+    scenario = load(path, sets=["stop_time=0.05", "controllers.ctrl.parameters.K=2e1", "seed=5",
+                                "plant.parameters.ground.stiffness=1"])
+    assert scenario.stop_time == 0.05 and scenario.seed == 5
+    assert scenario.controllers["ctrl"].parameters == {"K": 20.0}
+    assert scenario.plant_parameters == {"ground.stiffness": 1}  # dotted parameter names stay whole
+    error = _error(path, sets=["controllers.ctrl.stpe=0.01"])
+    assert error.file == "--set controllers.ctrl.stpe=0.01" and error.suggestion == "step"
+    assert "KEY=VALUE" in str(_error(path, sets=["stop_time"]))
+
+
+def test_controller_swap(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    path = _write(tmp_path, _base(fmus))
+    error = _error(path, controllers=["ctlr=other.fmu"])
+    assert error.suggestion == "ctrl"
+    scenario = load(path, controllers=["ctrl=some/where.fmu"], cwd=tmp_path / "cwd")
+    assert scenario.controllers["ctrl"].fmu == (tmp_path / "cwd" / "some" / "where.fmu").resolve()
+    assert scenario.swapped == {"ctrl"}
+
+
+def test_relative_paths_resolve_against_scenario_file(tmp_path: Path, fmus: dict[str, Path], monkeypatch) -> None:
+    folder = tmp_path / "studies" / "one"
+    folder.mkdir(parents=True)
+    (tmp_path / "fmus").mkdir()
+    for key in ("plant", "ctrl"):
+        (tmp_path / "fmus" / fmus[key].name).write_bytes(fmus[key].read_bytes())
+    data = _base(fmus)
+    data["plant"]["fmu"] = "../../fmus/orch_first_order.fmu"
+    data["controllers"]["ctrl"]["fmu"] = "../../fmus/orch_p_controller.fmu"
+    path = _write(folder, data)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    summary = run_scenario(Path("../studies/one/scenario.yaml"), Path("out"), progress=False)
+    assert summary["status"] == "completed"
+    assert summary["fmus"]["plant"]["path"] == str((tmp_path / "fmus" / "orch_first_order.fmu").resolve())
+    assert (elsewhere / "out" / "result.csv").is_file()
+
+
+def test_resolved_scenario_written_beside_results(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    path = _write(tmp_path, _base(fmus))
+    run_scenario(path, tmp_path / "out", sets=["stop_time=0.05", "controllers.ctrl.parameters.K=1.5"],
+                 progress=False)
+    resolved = yaml.safe_load((tmp_path / "out" / "scenario.yaml").read_text())
+    assert resolved["stop_time"] == 0.05
+    assert resolved["controllers"]["ctrl"]["parameters"] == {"K": 1.5}
+    assert Path(resolved["plant"]["fmu"]).is_absolute()
+    assert resolved["controllers"]["ctrl"]["actuation_delay"] == 0  # defaults filled in
+    # the resolved scenario runs again to the same result
+    again = run_scenario(tmp_path / "out" / "scenario.yaml", tmp_path / "again", progress=False)
+    assert again["status"] == "completed"
+    first = read_csv(tmp_path / "out" / "result.csv")
+    second = read_csv(tmp_path / "again" / "result.csv")
+    assert len(first["time"]) == 11 and (first["x"] == second["x"]).all()
