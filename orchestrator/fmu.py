@@ -235,4 +235,11 @@ def instantiate(fmu: FmuFile, kind: str, instance_name: str, logbook: LogBook) -
     except Exception as exc:
         reason = logbook.last_problem()
         raise FmuError(f"{fmu.path}: fmi2Instantiate failed: {reason or exc}") from None
+    # the standard status categories explain a failed call; chatty ones (events, all) stay off
+    status_categories = [c.name for c in description.logCategories if c.name.startswith("logStatus")]
+    if status_categories:
+        try:
+            instance.setDebugLogging(True, status_categories)
+        except Exception:  # an FMU that refuses only loses its explanations
+            pass
     return instance

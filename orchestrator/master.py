@@ -351,4 +351,7 @@ class Master:
                     call()
                 except Exception:
                     pass
+        for book in [c.logbook for c in self.controllers.values()] + [self.plant_logbook]:
+            if book is not None:
+                book.close()
         self.recorder.close()

@@ -1,0 +1,67 @@
+"""FMUs that fail mid-run: the run ends with status failed, the reason, and the results up to then."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import test_fmu
+from orchestrator.recorder import read_csv
+from orchestrator.runner import run_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _scenario(tmp_path: Path, fail_status: int, fail_time: float = 0.1) -> Path:
+    data = {"plant": {"fmu": str(test_fmu("orch_first_order"))},
+            "controllers": {"ctrl": {"fmu": str(test_fmu("orch_error_controller")),
+                                     "parameters": {"fail_time": fail_time, "fail_status": fail_status}}},
+            "connections": [{"from": "plant.x", "to": "ctrl.y"}, {"from": "ctrl.u", "to": "plant.u"}],
+            "stop_time": 1.0, "report": True}
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("fail_status, label", [(3, "fmi2Error"), (2, "fmi2Discard")])
+def test_controller_failure_mid_run(tmp_path: Path, fail_status: int, label: str) -> None:
+    summary = run_scenario(_scenario(tmp_path, fail_status), tmp_path / "out", progress=False)
+    assert summary["status"] == "failed"
+    assert label in summary["reason"]
+    assert "controller 'ctrl'" in summary["reason"]
+    assert "t = 0.1" in summary["reason"]
+    assert "deliberate" in summary["reason"]  # the FMU's own log message
+    written = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert written["status"] == "failed" and written["reason"] == summary["reason"]
+    assert abs(written["end_time"] - 0.1) < 1e-12
+    data = read_csv(tmp_path / "out" / "result.csv")
+    # every communication point up to the failure is in result.csv, and nothing after it
+    assert np.allclose(data["time"], np.arange(21) * 0.005, atol=1e-12)
+    assert np.all(np.isfinite(data["x"]))
+    assert (tmp_path / "out" / "report.png").stat().st_size > 0
+
+
+def test_cli_reports_failure_without_traceback(tmp_path: Path) -> None:
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(_scenario(tmp_path, 3, 0.05)), "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 1
+    assert done.stdout.startswith("failed:")
+    assert "reason: controller 'ctrl'" in done.stdout and "fmi2Error" in done.stdout
+    assert "Traceback" not in done.stdout + done.stderr
+
+
+def test_cli_scenario_error_exit_code(tmp_path: Path) -> None:
+    path = tmp_path / "typo.yaml"
+    path.write_text("plant: {fmu: x.fmu}\nstop_tim: 1\n")
+    for command in ("run", "validate"):
+        done = subprocess.run([sys.executable, "-m", "orchestrator", command, str(path)], capture_output=True,
+                              text=True, cwd=tmp_path)
+        assert done.returncode == 2
+        assert f"{path}: stop_tim: unknown key; did you mean 'stop_time'?" in done.stderr
+        assert "Traceback" not in done.stderr
