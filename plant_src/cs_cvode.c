@@ -1,14 +1,24 @@
 /*
  * Co-Simulation: doStep integrates the plant with SUNDIALS CVODE 6.x (BDF, dense direct solver, root
- * finding on the event indicators) inside the FMU. The integrator is restarted at every communication
- * point from the states in the variable array (inputs change there), so a step depends only on the FMU
- * state: get/set FMU state and continue is bit-identical. Events inside a step (contact onset, stick/slip,
- * end stops, falls) stop the integrator at the root, which is then restarted there.
+ * finding on the event indicators) inside the FMU.
+ *
+ * - The integrator is restarted at every communication point from the states in the variable array
+ *   (inputs change there), with the last internal step size of the previous doStep (kept in the FMU
+ *   state) as its first: a step depends only on the FMU state, so get/set FMU state and continue is
+ *   bit-identical.
+ * - CVODE integrates only the states that move: locked joints (q = qd = 0), an unused drive train and the
+ *   energy accumulators are left out, which keeps the dense Newton matrix small (18 x 18 by default
+ *   instead of 43 x 43). The energy accumulators are pure quadratures of powers; they are integrated
+ *   over every internal step with 3-point Gauss-Legendre on CVODE's dense output.
+ * - Events inside a step (contact onset, stick/slip, end stops, falls) stop the integrator at the root,
+ *   which is restarted there; a fall with stop_on_fall ends the step with fmi2Discard at the fall time.
  */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
@@ -19,111 +29,210 @@
 
 typedef struct {
     SUNContext ctx;
-    N_Vector y, abstol;
+    N_Vector y, abstol, tmp;
     SUNMatrix A;
     SUNLinearSolver LS;
     void *mem;
-    int initialized; /* CVodeInit done */
+    int n;                /* number of integrated states */
+    int index[NX];        /* full-state index of each integrated state */
+    double full[NX];      /* scratch: the full state around the integrated ones */
+    FmuInstance *inst;
+    int first_setup; /* the next Jacobian request is the first of this doStep */
 } CvodeWork;
 
+static void expand(CvodeWork *w, const double *y) {
+    int k;
+    for (k = 0; k < w->n; k++) w->full[w->index[k]] = y[k];
+}
+
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data) {
-    FmuInstance *inst = (FmuInstance *)user_data;
-    return plant_evaluate_at(inst, t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), NULL) == 0 ? 0 : 1;
+    CvodeWork *w = (CvodeWork *)user_data;
+    double dx[NX], *yd = N_VGetArrayPointer(ydot);
+    int k;
+    expand(w, N_VGetArrayPointer(y));
+    if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return 1;
+    for (k = 0; k < w->n; k++) yd[k] = dx[w->index[k]];
+    return 0;
 }
 
 static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
-    FmuInstance *inst = (FmuInstance *)user_data;
-    double dx[NX];
-    PlantOutputs o;
-    if (plant_evaluate_at(inst, t, N_VGetArrayPointer(y), dx, &o) != 0) return 1;
-    plant_event_indicators(&inst->s.m.params, &o, g);
+    CvodeWork *w = (CvodeWork *)user_data;
+    (void)t;
+    expand(w, N_VGetArrayPointer(y));
+    plant_event_indicators_of_state(&w->inst->s.m.params, w->full, g);
+    return 0;
+}
+
+/* Forward-difference Jacobian of the integrated states. The first request of a doStep reuses the one the
+   previous doStep ended with (kept in the FMU state); CVODE asks again when Newton's method then fails. */
+static int jacobian(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user_data, N_Vector tmp1, N_Vector tmp2,
+                    N_Vector tmp3) {
+    CvodeWork *w = (CvodeWork *)user_data;
+    ModelState *m = &w->inst->s.m;
+    double *yv = N_VGetArrayPointer(y), *f0 = N_VGetArrayPointer(fy);
+    int col, row;
+    (void)tmp2;
+    (void)tmp3;
+    if (w->first_setup && m->cs_jac_n == w->n) {
+        w->first_setup = 0;
+        for (col = 0; col < w->n; col++) memcpy(SM_COLUMN_D(J, col), m->cs_jac + col * w->n, sizeof(double) * (size_t)w->n);
+        return 0;
+    }
+    w->first_setup = 0;
+    for (col = 0; col < w->n; col++) {
+        double *jc = SM_COLUMN_D(J, col), keep = yv[col], inc;
+        double *f1 = N_VGetArrayPointer(tmp1);
+        inc = 1.4901161193847656e-08 * fmax(fabs(keep), fmu_state_nominal[w->index[col]]);
+        yv[col] = keep + inc;
+        inc = yv[col] - keep;
+        if (rhs(t, y, tmp1, w) != 0) {
+            yv[col] = keep;
+            return 1;
+        }
+        yv[col] = keep;
+        for (row = 0; row < w->n; row++) jc[row] = (f1[row] - f0[row]) / inc;
+        memcpy(m->cs_jac + col * w->n, jc, sizeof(double) * (size_t)w->n);
+    }
+    m->cs_jac_n = w->n;
     return 0;
 }
 
 static void error_handler(int code, const char *module, const char *function, char *msg, void *user_data) {
-    const FmuInstance *inst = (const FmuInstance *)user_data;
-    fmu_log(inst, code < 0 ? fmi2Warning : fmi2OK, "logWarning", "%s %s (%d): %s", module, function, code, msg);
+    const CvodeWork *w = (const CvodeWork *)user_data;
+    fmu_log(w->inst, code < 0 ? fmi2Warning : fmi2OK, NULL, "%s %s (%d): %s", module, function, code, msg);
 }
 
-void plant_cs_free(FmuInstance *inst) {
-    CvodeWork *w = (CvodeWork *)inst->workspace;
-    if (w == NULL) return;
+static void release(CvodeWork *w) {
     if (w->mem) CVodeFree(&w->mem);
     if (w->LS) SUNLinSolFree(w->LS);
     if (w->A) SUNMatDestroy(w->A);
     if (w->y) N_VDestroy(w->y);
     if (w->abstol) N_VDestroy(w->abstol);
+    if (w->tmp) N_VDestroy(w->tmp);
     if (w->ctx) SUNContext_Free(&w->ctx);
+    memset(w, 0, sizeof *w);
+}
+
+void plant_cs_free(FmuInstance *inst) {
+    CvodeWork *w = (CvodeWork *)inst->workspace;
+    if (w == NULL) return;
+    release(w);
     free(w);
     inst->workspace = NULL;
 }
 
+/* the integrated states for the parameters of this run */
+static int select_states(const PlantParams *p, int index[NX]) {
+    int n = 0, j, c;
+    for (j = 0; j < NJ; j++)
+        if (p->mode[j] != MODE_LOCKED) index[n++] = X_Q + j;
+    for (j = 0; j < NJ; j++)
+        if (p->mode[j] != MODE_LOCKED) index[n++] = X_QD + j;
+    for (c = 0; c < NC; c++) index[n++] = X_U + c;
+    if (p->knee_device == KNEE_POWERED) {
+        index[n++] = X_GEAR;
+        index[n++] = X_ROTOR;
+    }
+    return n;
+}
+
 static CvodeWork *work(FmuInstance *inst) {
     CvodeWork *w = (CvodeWork *)inst->workspace;
-    if (w) return w;
-    w = (CvodeWork *)calloc(1, sizeof *w);
-    if (w == NULL) return NULL;
-    inst->workspace = w;
+    int index[NX], n = select_states(&inst->s.m.params, index);
+    if (w && w->n == n && memcmp(w->index, index, sizeof(int) * (size_t)n) == 0) return w;
+    if (w == NULL) {
+        w = (CvodeWork *)calloc(1, sizeof *w);
+        if (w == NULL) return NULL;
+        inst->workspace = w;
+    } else {
+        release(w);
+    }
+    w->n = n;
+    memcpy(w->index, index, sizeof index);
+    w->inst = inst;
     if (SUNContext_Create(NULL, &w->ctx) != 0) goto fail;
-    w->y = N_VNew_Serial(NX, w->ctx);
-    w->abstol = N_VNew_Serial(NX, w->ctx);
-    if (!w->y || !w->abstol) goto fail;
+    w->y = N_VNew_Serial(n, w->ctx);
+    w->abstol = N_VNew_Serial(n, w->ctx);
+    w->tmp = N_VNew_Serial(n, w->ctx);
+    if (!w->y || !w->abstol || !w->tmp) goto fail;
     w->mem = CVodeCreate(CV_BDF, w->ctx);
     if (!w->mem) goto fail;
-    w->A = SUNDenseMatrix(NX, NX, w->ctx);
+    w->A = SUNDenseMatrix(n, n, w->ctx);
     if (!w->A) goto fail;
     w->LS = SUNLinSol_Dense(w->y, w->A, w->ctx);
     if (!w->LS) goto fail;
+    if (CVodeInit(w->mem, rhs, inst->s.time, w->y) != CV_SUCCESS) goto fail;
+    if (CVodeSetLinearSolver(w->mem, w->LS, w->A) != CV_SUCCESS) goto fail;
+    if (CVodeSetJacFn(w->mem, jacobian) != CV_SUCCESS) goto fail;
+    if (CVodeRootInit(w->mem, NZ, roots) != CV_SUCCESS) goto fail;
+    CVodeSetErrHandlerFn(w->mem, error_handler, w);
+    CVodeSetUserData(w->mem, w);
     return w;
 fail:
     plant_cs_free(inst);
     return NULL;
 }
 
+/* Adds the energy powers integrated from t0 to t1 (inside CVODE's last step) to the full state. */
+static int integrate_energies(CvodeWork *w, double t0, double t1, double *energy) {
+    static const double node[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+    static const double weight[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+    double half = 0.5 * (t1 - t0), mid = 0.5 * (t0 + t1), dx[NX];
+    int g, e;
+    if (!(t1 > t0)) return 0;
+    for (g = 0; g < 3; g++) {
+        double t = mid + half * node[g];
+        if (CVodeGetDky(w->mem, t, 0, w->tmp) != CV_SUCCESS) return -1;
+        expand(w, N_VGetArrayPointer(w->tmp));
+        if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return -1;
+        for (e = 0; e < NE; e++) energy[e] += half * weight[g] * dx[X_E + e];
+    }
+    return 0;
+}
+
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     CvodeWork *w = work(inst);
-    double *y, tret = t, tend = t + h;
+    double *y, tret = t, tprev = t, tend = t + h, energy[NE], dx[NX];
     const fmi2Real *r = inst->s.r;
     int k, flag, terminate = 0, restarts = 0;
     PlantOutputs o;
-    double dx[NX];
-    if (w == NULL) return fmu_error(inst, "fmi2DoStep: out of memory for the integrator");
+    if (w == NULL) return fmu_error(inst, "fmi2DoStep: could not set up the integrator (out of memory?)");
     y = N_VGetArrayPointer(w->y);
-    plant_read_states(inst, y);
-    for (k = 0; k < NX; k++) N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[k];
-    if (!w->initialized) {
-        if (CVodeInit(w->mem, rhs, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeInit failed");
-        if (CVodeSetLinearSolver(w->mem, w->LS, w->A) != CV_SUCCESS)
-            return fmu_error(inst, "fmi2DoStep: CVodeSetLinearSolver failed");
-        if (CVodeRootInit(w->mem, NZ, roots) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeRootInit failed");
-        CVodeSetErrHandlerFn(w->mem, error_handler, inst);
-        w->initialized = 1;
-    } else if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) {
-        return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
+    plant_read_states(inst, w->full);
+    for (k = 0; k < NE; k++) energy[k] = w->full[X_E + k];
+    for (k = 0; k < w->n; k++) {
+        y[k] = w->full[w->index[k]];
+        N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
-    CVodeSetUserData(w->mem, inst);
+    if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
+    w->first_setup = 1;
     CVodeSVtolerances(w->mem, r[VR_cs_rel_tol], w->abstol);
     CVodeSetMaxNumSteps(w->mem, 100000);
     CVodeSetMaxStep(w->mem, r[VR_cs_max_step] > 0 ? r[VR_cs_max_step] : 0.0);
     CVodeSetStopTime(w->mem, tend);
+    /* start with the step size the last step ended with (part of the FMU state, so deterministic) */
+    CVodeSetInitStep(w->mem, inst->s.m.cs_last_step > 0 && inst->s.m.cs_last_step < h ? inst->s.m.cs_last_step : 0.0);
     while (tret < tend) {
-        flag = CVode(w->mem, tend, w->y, &tret, CV_NORMAL);
-        if (flag < 0) {
-            plant_read_states(inst, y); /* leave the state as it was */
+        flag = CVode(w->mem, tend, w->y, &tret, CV_ONE_STEP);
+        if (flag < 0)
             return fmu_error(inst, "fmi2DoStep: CVODE failed with flag %d at t = %.9g (step from %.9g, size %g)", flag,
                              tret, t, h);
-        }
+        if (integrate_energies(w, tprev, tret, energy) != 0)
+            return fmu_error(inst, "fmi2DoStep: energy quadrature failed at t = %.9g", tret);
+        tprev = tret;
         if (flag == CV_ROOT_RETURN) {
+            expand(w, y);
+            for (k = 0; k < NE; k++) w->full[X_E + k] = energy[k];
             inst->s.time = tret;
-            if (plant_evaluate_at(inst, tret, y, dx, &o) != 0)
+            if (plant_evaluate_at(inst, tret, w->full, dx, &o) != 0)
                 return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", tret);
             plant_check_fall(inst, &o, &terminate);
             if (terminate) {
-                plant_write_states(inst, y);
+                plant_write_states(inst, w->full);
                 inst->s.outputs_stale = 1;
                 plant_update_outputs(inst);
                 inst->s.outputs_stale = 0;
-                fmu_log(inst, fmi2Discard, "logDiscard",
+                fmu_log(inst, fmi2Discard, NULL,
                         "fmi2DoStep: the model fell at t = %.9g s (stop_on_fall): the step ends there", tret);
                 return fmi2Discard;
             }
@@ -135,9 +244,26 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
             }
         }
     }
+    expand(w, y);
+    for (k = 0; k < NE; k++) w->full[X_E + k] = energy[k];
     inst->s.time = tend;
-    plant_write_states(inst, y);
+    plant_write_states(inst, w->full);
     inst->s.outputs_stale = 1;
-    if (plant_evaluate_at(inst, tend, y, dx, &o) == 0) plant_check_fall(inst, &o, &terminate);
+    {
+        realtype hlast = 0.0;
+        long nsteps = 0, nrhs = 0, njac = 0, ngev = 0;
+        CVodeGetLastStep(w->mem, &hlast);
+        inst->s.m.cs_last_step = hlast;
+        if (inst->logging_on) {
+            CVodeGetNumSteps(w->mem, &nsteps);
+            CVodeGetNumRhsEvals(w->mem, &nrhs);
+            CVodeGetNumJacEvals(w->mem, &njac);
+            CVodeGetNumGEvals(w->mem, &ngev);
+            fmu_log(inst, fmi2OK, "logAll",
+                    "doStep %.9g + %g: %d states, %ld steps, %ld rhs, %ld jacobians, %ld root evaluations, last step %g",
+                    t, h, w->n, nsteps, nrhs, njac, ngev, hlast);
+        }
+    }
+    if (plant_evaluate_at(inst, tend, w->full, dx, &o) == 0) plant_check_fall(inst, &o, &terminate);
     return fmi2OK;
 }

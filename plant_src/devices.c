@@ -25,7 +25,8 @@ static void neo_hookean(double l, double lm, double *f, double *df, double *F) {
 /* One end stop: penetration pen >= 0 (rad) and its rate; returns the torque magnitude pushing out. */
 static double end_stop(const PlantParams *p, double pen, double pen_rate, double *diss, double *energy) {
     double lam, lam_rate, f, df, F, gain;
-    if (pen <= 0.0 || p->stop_t_half == 0.0) {
+    /* exactly at the onset (where an event leaves the state) the direction of motion decides the side */
+    if (pen < 0.0 || (pen == 0.0 && !(pen_rate > 0.0)) || p->stop_t_half == 0.0) {
         *diss = 0.0;
         *energy = 0.0;
         return 0.0;

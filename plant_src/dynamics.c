@@ -34,10 +34,10 @@ static int body_of_joint(int j) {
 }
 
 void plant_kinematics(const PlantParams *p, const double q[NJ], Kinematics *k) {
-    double o[2] = {0.0, 0.0}, phi = 0.0;
+    double o[2] = {0.0, 0.0}, phi = 0.0, c = 1.0, s = 0.0;
     int j;
     for (j = 0; j < NJ; j++) {
-        double r[2], c = cos(phi), s = sin(phi);
+        double r[2];
         int b = body_of_joint(j);
         joint_offset(p, j, r);
         k->pre[j][0] = o[0] + c * r[0] - s * r[1];
@@ -47,7 +47,11 @@ void plant_kinematics(const PlantParams *p, const double q[NJ], Kinematics *k) {
             k->axis[j][0] = k->axis[j][1] = 0.0;
             k->org[j][0] = k->pre[j][0];
             k->org[j][1] = k->pre[j][1];
-            phi += q[j];
+            if (q[j] != 0.0) {
+                phi += q[j];
+                c = cos(phi);
+                s = sin(phi);
+            }
         } else {
             double e0 = JOINT_TYPE[j] == PX ? 1.0 : 0.0, e1 = 1.0 - e0;
             k->axis[j][0] = c * e0 - s * e1;
@@ -56,10 +60,12 @@ void plant_kinematics(const PlantParams *p, const double q[NJ], Kinematics *k) {
             k->org[j][1] = k->pre[j][1] + k->axis[j][1] * q[j];
         }
         k->phi[j] = phi;
+        k->cphi[j] = c;
+        k->sphi[j] = s;
         o[0] = k->org[j][0];
         o[1] = k->org[j][1];
         if (b >= 0) {
-            double cb = cos(phi), sb = sin(phi);
+            double cb = c, sb = s;
             k->m[j] = p->mass[b];
             k->I[j] = p->inertia[b];
             k->com[j][0] = o[0] + cb * p->com[b][0] - sb * p->com[b][1];

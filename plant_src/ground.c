@@ -10,6 +10,12 @@
 
 #include "ground.h"
 
+double ground_stick_margin(const PlantParams *p, double y, double xdot, double ydot, double u) {
+    double d = y < 0.0 ? -y : 0.0, nprime = p->k_ground * d - p->d_ground * ydot;
+    if (nprime < 0.0) nprime = 0.0;
+    return p->mu * nprime - fabs(p->k_ground * u + p->d_ground * xdot);
+}
+
 void ground_contact(const PlantParams *p, double y, double xdot, double ydot, double u, GroundContact *c) {
     double K = p->k_ground, D = p->d_ground;
     double d = y < 0.0 ? -y : 0.0, s = sqrt(d);
@@ -19,7 +25,8 @@ void ground_contact(const PlantParams *p, double y, double xdot, double ydot, do
     c->depth = d;
     c->fn = s * nprime;
     c->stick_margin = p->mu * nprime - fabs(tprime);
-    if (d <= 0.0) {
+    /* out of contact; exactly at y = 0 (where an event leaves the state) the direction of motion decides */
+    if (y > 0.0 || (y == 0.0 && !(ydot < 0.0))) {
         c->ft = 0.0;
         c->du = D > 0.0 ? -(K / D) * u : 0.0;
         c->diss_normal = 0.0;

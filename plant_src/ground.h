@@ -10,6 +10,8 @@ typedef struct {
     int sticking;
 } GroundContact;
 
+/* mu F_n/sqrt(d) - |f_stick|/sqrt(d): >= 0 sticking (the stick/slip event indicator) */
+double ground_stick_margin(const PlantParams *p, double y, double xdot, double ydot, double u);
 void ground_contact(const PlantParams *p, double y, double xdot, double ydot, double u, GroundContact *c);
 
 #endif

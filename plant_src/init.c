@@ -31,7 +31,7 @@ static double lowest_foot_point(const PlantParams *p, const double x[NX]) {
         int jb;
         double r[2], y;
         plant_contact_point(p, c, &jb, r);
-        y = k.org[jb][1] + sin(k.phi[jb]) * r[0] + cos(k.phi[jb]) * r[1];
+        y = k.org[jb][1] + k.sphi[jb] * r[0] + k.cphi[jb] * r[1];
         if (y < lo) lo = y;
     }
     return lo;

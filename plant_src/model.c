@@ -256,6 +256,8 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     m->energy_initial = o.kinetic + o.potential + o.stored;
     m->initialized = 1;
     m->fall_reported = 0;
+    m->cs_last_step = 0.0;
+    m->cs_jac_n = 0;
     inst->s.b[VR_fallen] = fmi2False;
     write_outputs(inst, dx, &o);
     return plant_check_fall(inst, &o, NULL);

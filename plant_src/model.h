@@ -13,6 +13,9 @@ typedef struct ModelState {
     int initialized;
     double energy_initial; /* kinetic + potential + stored at the start */
     int fall_reported;     /* the fall was logged and reported */
+    double cs_last_step;   /* Co-Simulation: CVODE's last internal step, the next doStep's first */
+    int cs_jac_n;          /* Co-Simulation: size of the Jacobian kept from the last doStep (0: none) */
+    double cs_jac[NX * NX]; /* its entries, column-major: reused for the first Newton setup of a doStep */
 } ModelState;
 
 #endif

@@ -81,8 +81,8 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         double r[2], pos[2], vel[2], cs, sn;
         GroundContact g;
         plant_contact_point(p, c, &jb, r);
-        cs = cos(k.phi[jb]);
-        sn = sin(k.phi[jb]);
+        cs = k.cphi[jb];
+        sn = k.sphi[jb];
         pos[0] = k.org[jb][0] + cs * r[0] - sn * r[1];
         pos[1] = k.org[jb][1] + sn * r[0] + cs * r[1];
         vel[0] = vorg[jb][0] - wf[jb] * (pos[1] - k.org[jb][1]);
@@ -232,4 +232,34 @@ void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double 
     for (c = 0; c < NC_FOOT; c++) z[Z_STICK + c] = o->stick[c] / (p->k_ground > 0 ? p->k_ground : 1.0);
     z[Z_STOP_EXT] = o->stop_pen_ext;
     z[Z_STOP_FLX] = o->stop_pen_flx;
+}
+
+void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], double z[NZ]) {
+    double q[NJ], qd[NJ], vorg[NJ][2], wf[NJ];
+    Kinematics k;
+    int j, c;
+    for (j = 0; j < NJ; j++) {
+        int locked = p->mode[j] == MODE_LOCKED;
+        q[j] = locked ? 0.0 : x[X_Q + j];
+        qd[j] = locked ? 0.0 : x[X_QD + j];
+    }
+    plant_kinematics(p, q, &k);
+    plant_velocities(&k, qd, vorg, wf);
+    for (c = 0; c < NC; c++) {
+        int jb;
+        double r[2], pos[2], cs, sn;
+        plant_contact_point(p, c, &jb, r);
+        cs = k.cphi[jb];
+        sn = k.sphi[jb];
+        pos[0] = k.org[jb][0] + cs * r[0] - sn * r[1];
+        pos[1] = k.org[jb][1] + sn * r[0] + cs * r[1];
+        z[Z_CONTACT + c] = pos[1];
+        if (c < NC_FOOT) {
+            double vx = vorg[jb][0] - wf[jb] * (pos[1] - k.org[jb][1]);
+            double vy = vorg[jb][1] + wf[jb] * (pos[0] - k.org[jb][0]);
+            z[Z_STICK + c] = ground_stick_margin(p, pos[1], vx, vy, x[X_U + c]) / (p->k_ground > 0 ? p->k_ground : 1.0);
+        }
+    }
+    z[Z_STOP_EXT] = q[J_KNEE] + p->stop_ext;
+    z[Z_STOP_FLX] = -q[J_KNEE] - p->stop_flx;
 }

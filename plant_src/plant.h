@@ -89,6 +89,7 @@ typedef struct {
     double org[NJ][2];    /* origin of the frame after joint k */
     double pre[NJ][2];    /* point where joint k sits (end of the previous segment) */
     double phi[NJ];       /* orientation of the frame after joint k */
+    double cphi[NJ], sphi[NJ]; /* its cosine and sine */
     double axis[NJ][2];   /* world axis of prismatic joint k */
     double com[NJ][2];    /* CoM of the body of joint k (== org when massless) */
     double m[NJ], I[NJ];  /* body mass and inertia per joint (0 for massless bodies) */
@@ -111,6 +112,8 @@ void plant_energy(const Kinematics *k, const double qd[NJ], double gravity, doub
 /* Right-hand side: dx = f(t, x, u). out may be NULL. Returns 0, or -1 for a non-finite result. */
 int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double x[NX], double dx[NX],
               PlantOutputs *out);
+/* Event indicators straight from a state (kinematics only, cheaper than the right-hand side). */
+void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], double z[NZ]);
 /* Event indicators from the last right-hand side outputs. */
 void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double z[NZ]);
 
