@@ -23,9 +23,18 @@ def _has(data: dict[str, np.ndarray], *names: str) -> bool:
     return all(name in data and data[name].size > 1 for name in names)
 
 
-def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25) -> None:
+def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25, span: float = 4.0) -> None:
+    """Frames over the whole run, or, when the hip travels more than ``span`` metres, over a window in the
+    middle of the run in which it travels about that far (so the figure keeps its proportions)."""
     time = data["time"]
-    indices = np.linspace(0, len(time) - 1, min(frames, len(time))).astype(int)
+    x = data["hip_x"]
+    first, last = 0, len(time) - 1
+    if np.ptp(x) > span:
+        middle = len(time) // 2
+        first = int(np.searchsorted(x, x[middle] - span / 2)) if np.all(np.diff(x) >= -1e-3) else middle
+        last = min(len(time) - 1, int(np.searchsorted(x, x[middle] + span / 2)))
+        first = max(0, min(first, last - 1))
+    indices = np.linspace(first, last, min(frames, last - first + 1)).astype(int)
     for i in indices:
         hx, hy = data["hip_x"][i], data["hip_y"][i]
         th, tk = data["hip_angle"][i], data["knee_angle"][i]
@@ -35,7 +44,7 @@ def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25) -
         ankle = (knee[0] + SHANK * math.sin(shank), knee[1] - SHANK * math.cos(shank))
         top = (hx - TRUNK * math.sin(tt), hy + TRUNK * math.cos(tt))
         xs, ys = [top[0], hx, knee[0], ankle[0]], [top[1], hy, knee[1], ankle[1]]
-        color = plt.cm.viridis(i / max(1, len(time) - 1))
+        color = plt.cm.viridis((i - first) / max(1, last - first))
         ax.plot(xs, ys, "-", color=color, lw=1)
         if _has(data, "heel_x", "heel_y", "ball_x", "ball_y"):
             ax.plot([ankle[0], data["heel_x"][i], data["ball_x"][i], ankle[0]],
@@ -44,7 +53,7 @@ def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25) -
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("stick figure (colour = time)")
+    ax.set_title(f"stick figure, {time[first]:.2f} to {time[last]:.2f} s (colour = time)")
 
 
 def _speed(data: dict[str, np.ndarray]) -> np.ndarray:
