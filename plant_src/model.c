@@ -302,17 +302,14 @@ fmi2Status model_state_restored(FmuInstance *inst) {
 
 #if FMU_HAS_MODEL_EXCHANGE
 fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
-    double x[NX], dx[NX], zz[NZ];
-    PlantOutputs o;
+    double x[NX], zz[NZ];
     int k;
     if (!inst->s.m.initialized) {
         for (k = 0; k < NZ; k++) z[k] = 1.0;
         return fmi2OK;
     }
     plant_read_states(inst, x);
-    if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0)
-        return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
-    plant_event_indicators(&inst->s.m.params, &o, zz);
+    plant_event_indicators_of_state(&inst->s.m.params, x, zz);
     for (k = 0; k < NZ; k++) z[k] = zz[k];
     return fmi2OK;
 }

@@ -107,3 +107,21 @@ def test_back_emf_limits_the_current_at_speed(direction: float) -> None:
     t, out, _ = cs_run({**params, "init.qd.knee": -0.5 * direction}, 0.5, 0.01, names,
                        inputs=lambda _t: {"knee_current_cmd": direction * I_MAX})
     assert abs(out["motor_current"][-1]) == pytest.approx(I_MAX, rel=1e-12)
+
+
+def test_gear_friction_depends_on_the_drive_direction() -> None:
+    """Constant flexion current, knee prescribed at 1 rad/s: driven forward (the motor moves the knee in
+    its torque's direction) the joint gets eta n (k_tau I - C - b w); driven backward it gets
+    n (k_tau I + C + b w) / eta (friction on the motor side, load-dependent through the efficiency)."""
+    current, speed, eta, coulomb, viscous = 3.0, 1.0, 0.8, 0.02237, 1.206e-5
+    w = N_GEAR * speed
+    results = {}
+    for label, direction in (("forward", 1.0), ("backward", -1.0)):
+        params = {**HANGING, "knee.device": 2, "init.q.knee": 0.0, "init.qd.knee": -direction * speed}
+        _, out, status = cs_run(params, 0.6, 0.01, ["actuator_torque", "motor_velocity"],
+                                inputs=lambda _t: {"knee_current_cmd": current})
+        assert status == "ok"
+        assert out["motor_velocity"][-1] == pytest.approx(direction * w, rel=1e-3)
+        results[label] = -out["actuator_torque"][-1]  # flexion torque on the joint
+    assert results["forward"] == pytest.approx(eta * N_GEAR * (K_TAU * current - coulomb - viscous * w), rel=2e-3)
+    assert results["backward"] == pytest.approx(N_GEAR * (K_TAU * current + coulomb + viscous * w) / eta, rel=2e-3)
