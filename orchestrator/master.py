@@ -124,6 +124,7 @@ class Master:
         self.plant_values: dict[str, Any] = {}
         self.where = "initialization"
         self.plant_logbook: LogBook | None = None
+        self.fall_time: float | None = None  # set at an event row when the plant falls there
 
     # ---- set-up ------------------------------------------------------------------------------------------
     def _build(self) -> None:
@@ -263,9 +264,10 @@ class Master:
                 t = t0 + k * h
                 self.where = f"plant at t = {t:.6g} s"
                 self._read_plant()
-                if self._fallen():
-                    status, fall_time = "fell", t
-                    reason = f"the plant fell at t = {t:.6g} s"
+                if self._fallen() and status != "fell":
+                    status = "fell"
+                    fall_time = self.fall_time if self.fall_time is not None else t
+                    reason = f"the plant fell at t = {fall_time:.6g} s"
                     if scenario.stop_on_fall:
                         self._row(t)
                         break
@@ -279,7 +281,7 @@ class Master:
                 self._read_plant()
                 self._row(t)
                 self.where = f"plant integration from t = {t:.6g} s"
-                self.plant.advance(t0 + (k + 1) * h, self._event_row if scenario.record_events else None)
+                self.plant.advance(t0 + (k + 1) * h, self._event_row)
                 k += 1
                 if self.progress is not None and k % 20 == 0:
                     self.progress(t0 + k * h, scenario.stop_time, wallclock.perf_counter() - started)
@@ -307,9 +309,13 @@ class Master:
         return RunResult(status, reason, t, fall_time, wallclock.perf_counter() - started, events, k)
 
     def _event_row(self, t: float) -> None:
-        """A row at an event inside an interval: the plant's values after the event iteration."""
+        """At an event inside an interval: a fall that starts there is timed there, and (record_events) a row
+        with the plant's values after the event iteration."""
         self._read_plant()
-        self._row(t)
+        if self.fall_time is None and self._fallen():
+            self.fall_time = t
+        if self.scenario.record_events:
+            self._row(t)
 
     def _fmi_reason(self, exc: FMICallException) -> str:
         label = STATUS_LABELS.get(exc.status, f"status {exc.status}")

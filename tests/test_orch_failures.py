@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -65,3 +66,61 @@ def test_cli_scenario_error_exit_code(tmp_path: Path) -> None:
         assert done.returncode == 2
         assert f"{path}: stop_tim: unknown key; did you mean 'stop_time'?" in done.stderr
         assert "Traceback" not in done.stderr
+
+
+def _plant_only(tmp_path: Path, fmu: str, parameters: dict, stop: float = 1.0, **extra) -> Path:
+    data = {"plant": {"fmu": str(test_fmu(fmu)), "parameters": parameters}, "step": 0.005, "stop_time": stop,
+            "report": False, **extra}
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("interface", ["model_exchange", "co_simulation"])
+def test_plant_error_during_integration(tmp_path: Path, interface: str) -> None:
+    """x rises from 0 towards b/a*u = 1.5 and the derivative evaluation fails once x > 1; under CVODE the
+    failure happens inside the solver's callback and must still end the run cleanly."""
+    path = _plant_only(tmp_path, "orch_first_order", {"a": 2.0, "b": 3.0, "x": 0.0, "x_max": 1.0},
+                       intent={"u": [{"at": 0.0, "value": 1.0}]})
+    data = yaml.safe_load(path.read_text())
+    data["plant"]["interface"] = interface
+    path.write_text(yaml.safe_dump(data))
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "failed"
+    assert "exceeds x_max = 1" in summary["reason"]
+    assert summary["reason"].startswith("plant")
+    # x(t) = 1.5 (1 - exp(-2 t)) passes 1 at t = ln(3)/2 = 0.549 s
+    crossing = math.log(3.0) / 2.0
+    assert crossing - 0.005 <= summary["end_time"] <= crossing + 1e-9
+    result = read_csv(tmp_path / "out" / "result.csv")
+    assert result["time"][-1] <= crossing + 1e-9 and result["time"][-1] >= crossing - 0.0100001
+    assert np.all(result["x"][:-1] <= 1.0)
+
+
+def test_plant_requests_termination(tmp_path: Path) -> None:
+    path = _plant_only(tmp_path, "orch_time_event", {"t_first": 0.0123, "period": 0.05, "terminate_after": 3})
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "failed"
+    assert "the plant requested termination at t = 0.1123" in summary["reason"]
+    assert summary["end_time"] == pytest.approx(0.1123, abs=1e-12)
+    result = read_csv(tmp_path / "out" / "result.csv")
+    assert result["time"][-1] == pytest.approx(0.1123, abs=1e-12)
+
+
+def test_plant_falls(tmp_path: Path) -> None:
+    path = _plant_only(tmp_path, "orch_time_event", {"t_first": 0.0123, "period": 0.05, "fall_after": 2})
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "fell"
+    # fallen turns true at the event at 0.0623 (timed there); the run stops at the next communication point
+    assert summary["fall_time"] == pytest.approx(0.0623, abs=1e-12)
+    assert summary["end_time"] == pytest.approx(0.065, abs=1e-12)
+    path = _plant_only(tmp_path, "orch_time_event", {"t_first": 0.0123, "period": 0.05, "fall_after": 2},
+                       stop=0.2, stop_on_fall=False)
+    summary = run_scenario(path, tmp_path / "out2", progress=False)
+    assert summary["status"] == "fell" and summary["end_time"] == pytest.approx(0.2)
+    assert summary["fall_time"] == pytest.approx(0.0623, abs=1e-12)
+    path = _plant_only(tmp_path, "orch_time_event", {"t_first": 0.0123, "period": 0.05, "fall_after": 2},
+                       record_events=False)
+    summary = run_scenario(path, tmp_path / "out3", progress=False)
+    assert summary["fall_time"] == pytest.approx(0.0623, abs=1e-12)  # timed at the event without event rows too
+    assert 0.0623 not in read_csv(tmp_path / "out3" / "result.csv")["time"]

@@ -78,3 +78,86 @@ def test_delay_changes_the_trajectory(tmp_path: Path, fmus: dict[str, Path]) -> 
     x0, _ = _closed_form(0, 0.0)
     x1, _ = _closed_form(1, 0.0)
     assert np.max(np.abs(x0 - x1)) > 1e-3
+
+
+def _loop(tmp_path: Path, fmus: dict[str, Path], **changes) -> dict[str, np.ndarray]:
+    data = yaml.safe_load(_scenario(tmp_path, fmus, "model_exchange", 0).read_text())
+    for key, value in changes.items():
+        if key == "conversion":
+            data["connections"][1]["conversion"] = value
+        else:
+            data[key] = value
+    path = tmp_path / "changed.yaml"
+    path.write_text(yaml.safe_dump(data))
+    summary = run_scenario(path, tmp_path / "out2", progress=False)
+    assert summary["status"] == "completed", summary["reason"]
+    return read_csv(tmp_path / "out2" / "result.csv")
+
+
+def test_controller_sees_the_sensor_chain(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    """y_k = Q(x_(k-2)) (quantization to 0.01 after two samples of delay): the closed form with that input."""
+    data = _loop(tmp_path, fmus, sensors={"x": [{"type": "delay", "samples": 2}, {"type": "quantize", "lsb": 0.01}]},
+                 record=["x", "u", "sensed.x"])
+    phi, gamma = math.exp(-A * H), B / A * (1 - math.exp(-A * H))
+    x = [X0]
+    y = []
+    for k in range(STEPS):
+        measured = x[max(0, k - 2)]
+        y.append(0.01 * math.floor(measured / 0.01 + 0.5))
+        x.append(phi * x[k] + gamma * K * (R - y[k]))
+    assert np.max(np.abs(data["x"] - np.array(x))) < 1e-8
+    assert np.max(np.abs(data["sensed.x"][:-1] - np.array(y))) < 1e-12
+
+
+def test_declared_conversion_applied(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _loop(tmp_path, fmus, conversion={"gain": 0.5, "offset": 0.25})
+    phi, gamma = math.exp(-A * H), B / A * (1 - math.exp(-A * H))
+    x = [X0]
+    for k in range(STEPS):
+        x.append(phi * x[k] + gamma * (0.5 * K * (R - x[k]) + 0.25))
+    assert np.max(np.abs(data["x"] - np.array(x))) < 1e-8
+
+
+def test_intent_schedule_drives_the_plant(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    """Open loop: u follows the schedule sampled at each t_k and held (a step at 0.1 s, a ramp 0.2-0.3 s)."""
+    data = {"plant": {"fmu": str(fmus["plant"]), "relative_tolerance": 1e-12, "parameters": {"a": A, "b": B}},
+            "intent": {"u": [{"at": 0.1, "value": 1.0}, {"ramp": [0.2, 0.3], "value": 3.0}]},
+            "step": H, "stop_time": 0.5, "report": False}
+    path = tmp_path / "intent.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert run_scenario(path, tmp_path / "out", progress=False)["status"] == "completed"
+    result = read_csv(tmp_path / "out" / "result.csv")
+    phi, gamma = math.exp(-A * H), B / A * (1 - math.exp(-A * H))
+
+    def u(t: float) -> float:
+        if t < 0.1 - 1e-9:
+            return 0.0
+        if t < 0.2 - 1e-9:
+            return 1.0
+        if t < 0.3 - 1e-9:
+            return 1.0 + 2.0 * (t - 0.2) / 0.1
+        return 3.0
+
+    x = [X0]
+    for k in range(100):
+        x.append(phi * x[k] + gamma * u(k * H))
+    assert np.max(np.abs(result["u"][:-1] - np.array([u(k * H) for k in range(100)]))) < 1e-12
+    assert np.max(np.abs(result["x"] - np.array(x))) < 1e-8
+
+
+def test_multi_rate_controllers(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    probe = test_fmu("orch_probe")
+    data = yaml.safe_load(_scenario(tmp_path, fmus, "model_exchange", 0).read_text())
+    data["controllers"]["probe"] = {"fmu": str(probe)}  # fixed step 0.01 = 2 base steps
+    data["connections"].append({"from": "ctrl.steps", "to": "probe.in_int"})
+    data["record"] = ["x", "ctrl.steps", "probe.steps", "probe.out_int"]
+    data["stop_time"] = 0.1
+    path = tmp_path / "multi.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert run_scenario(path, tmp_path / "out", progress=False)["status"] == "completed"
+    result = read_csv(tmp_path / "out" / "result.csv")
+    k = np.arange(21)
+    assert list(result["ctrl.steps"][:-1]) == list(k[:-1] + 1)
+    assert list(result["probe.steps"][:-1]) == list(k[:-1] // 2 + 1)  # steps at t_0, t_2, t_4, ...
+    # the probe copies its input at its own steps: at even k it sees ctrl.steps = k + 1 (ctrl steps first)
+    assert list(result["probe.out_int"][:-1]) == list((k[:-1] // 2) * 2 + 1)

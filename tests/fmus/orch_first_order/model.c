@@ -11,6 +11,9 @@ fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst)
 
 fmi2Status model_evaluate(FmuInstance *inst) {
     fmi2Real *r = inst->s.r;
+    if (r[VR_x] > r[VR_x_max]) {
+        return fmu_error(inst, "x = %g exceeds x_max = %g", r[VR_x], r[VR_x_max]);
+    }
     r[VR_der_x_] = -r[VR_a] * r[VR_x] + r[VR_b] * r[VR_u];
     return fmi2OK;
 }

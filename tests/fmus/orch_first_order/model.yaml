@@ -9,5 +9,6 @@ variables:
   - {name: u, type: Real, causality: input, unit: N, start: 0, description: Input u held by the master}
   - {name: a, type: Real, causality: parameter, variability: fixed, unit: Hz, start: 2.0, description: Decay rate a}
   - {name: b, type: Real, causality: parameter, variability: fixed, start: 3.0, description: Input gain b}
+  - {name: x_max, type: Real, causality: parameter, variability: fixed, unit: m, start: 1.0e300, description: "Derivative evaluation fails (fmi2Error) once x exceeds this"}
   - {name: x, type: Real, causality: output, unit: m, start: 1.0, initial: exact, description: State x}
   - {name: der(x), type: Real, causality: local, unit: m/s, derivative: x, description: Derivative of x}

@@ -11,4 +11,5 @@ variables:
   - {name: gain, type: Real, causality: parameter, variability: fixed, start: 1, description: A parameter}
   - {name: out_bool, type: Boolean, causality: output, variability: discrete, start: false, initial: exact, description: A Boolean output}
   - {name: out_int, type: Integer, causality: output, variability: discrete, start: 0, initial: exact, description: An Integer output}
+  - {name: steps, type: Integer, causality: output, variability: discrete, start: 0, initial: exact, description: Number of doStep calls}
   - {name: out_torque, type: Real, causality: output, unit: N.m, start: 0, initial: exact, description: A torque}

@@ -28,6 +28,12 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
         inst->s.i[VR_n] += 1;
         inst->s.r[VR_last_event] = inst->s.time;
         inst->s.m.next_event += inst->s.r[VR_period];
+        if (inst->s.i[VR_fall_after] > 0 && inst->s.i[VR_n] >= inst->s.i[VR_fall_after]) {
+            inst->s.b[VR_fallen] = fmi2True;
+        }
+        if (inst->s.i[VR_terminate_after] > 0 && inst->s.i[VR_n] >= inst->s.i[VR_terminate_after]) {
+            info->terminateSimulation = fmi2True;
+        }
     }
     info->nextEventTimeDefined = fmi2True;
     info->nextEventTime = inst->s.m.next_event;
