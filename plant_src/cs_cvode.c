@@ -38,6 +38,7 @@ typedef struct {
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
     int first_setup; /* the next Jacobian request is the first of this doStep */
+    unsigned long long signature; /* bit k: full state k is integrated */
 } CvodeWork;
 
 static void expand(CvodeWork *w, const double *y) {
@@ -73,7 +74,7 @@ static int jacobian(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user
     int col, row;
     (void)tmp2;
     (void)tmp3;
-    if (w->first_setup && m->cs_jac_n == w->n) {
+    if (w->first_setup && m->cs_jac_n == w->n && m->cs_jac_signature == w->signature) {
         w->first_setup = 0;
         for (col = 0; col < w->n; col++) memcpy(SM_COLUMN_D(J, col), m->cs_jac + col * w->n, sizeof(double) * (size_t)w->n);
         return 0;
@@ -94,6 +95,7 @@ static int jacobian(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user
         memcpy(m->cs_jac + col * w->n, jc, sizeof(double) * (size_t)w->n);
     }
     m->cs_jac_n = w->n;
+    m->cs_jac_signature = w->signature;
     return 0;
 }
 
@@ -121,14 +123,21 @@ void plant_cs_free(FmuInstance *inst) {
     inst->workspace = NULL;
 }
 
-/* the integrated states for the parameters of this run */
-static int select_states(const PlantParams *p, int index[NX]) {
+/* The integrated states: the joints that are not locked, the foot points' deformations, the fall points'
+   deformations only while they can matter (point below FALL_POINT_BAND or deformation not yet relaxed to
+   exactly zero: out of contact a zero deformation stays zero), and the drive train of the powered knee. */
+#define FALL_POINT_BAND 0.05
+typedef char check_signature_bits[(NX <= 64) ? 1 : -1];
+static int select_states(const PlantParams *p, const double *x, int index[NX]) {
+    double z[NZ];
     int n = 0, j, c;
+    plant_event_indicators_of_state(p, x, z);
     for (j = 0; j < NJ; j++)
         if (p->mode[j] != MODE_LOCKED) index[n++] = X_Q + j;
     for (j = 0; j < NJ; j++)
         if (p->mode[j] != MODE_LOCKED) index[n++] = X_QD + j;
-    for (c = 0; c < NC; c++) index[n++] = X_U + c;
+    for (c = 0; c < NC; c++)
+        if (c < NC_FOOT || x[X_U + c] != 0.0 || z[Z_CONTACT + c] < FALL_POINT_BAND) index[n++] = X_U + c;
     if (p->knee_device == KNEE_POWERED) {
         index[n++] = X_GEAR;
         index[n++] = X_ROTOR;
@@ -136,9 +145,10 @@ static int select_states(const PlantParams *p, int index[NX]) {
     return n;
 }
 
-static CvodeWork *work(FmuInstance *inst) {
+/* The integrator for the states selected at the full state x (reused when the selection is unchanged). */
+static CvodeWork *work(FmuInstance *inst, const double *x) {
     CvodeWork *w = (CvodeWork *)inst->workspace;
-    int index[NX], n = select_states(&inst->s.m.params, index);
+    int index[NX], n = select_states(&inst->s.m.params, x, index), k;
     if (w && w->n == n && memcmp(w->index, index, sizeof(int) * (size_t)n) == 0) return w;
     if (w == NULL) {
         w = (CvodeWork *)calloc(1, sizeof *w);
@@ -149,6 +159,8 @@ static CvodeWork *work(FmuInstance *inst) {
     }
     w->n = n;
     memcpy(w->index, index, sizeof index);
+    w->signature = 0;
+    for (k = 0; k < n; k++) w->signature |= 1ull << index[k];
     w->inst = inst;
     if (SUNContext_Create(NULL, &w->ctx) != 0) goto fail;
     w->y = N_VNew_Serial(n, w->ctx);
@@ -161,7 +173,7 @@ static CvodeWork *work(FmuInstance *inst) {
     if (!w->A) goto fail;
     w->LS = SUNLinSol_Dense(w->y, w->A, w->ctx);
     if (!w->LS) goto fail;
-    if (CVodeInit(w->mem, rhs, inst->s.time, w->y) != CV_SUCCESS) goto fail;
+    if (CVodeInit(w->mem, rhs, 0.0, w->y) != CV_SUCCESS) goto fail;
     if (CVodeSetLinearSolver(w->mem, w->LS, w->A) != CV_SUCCESS) goto fail;
     if (CVodeSetJacFn(w->mem, jacobian) != CV_SUCCESS) goto fail;
     if (CVodeRootInit(w->mem, NZ, roots) != CV_SUCCESS) goto fail;
@@ -190,18 +202,16 @@ static int integrate_energies(CvodeWork *w, double t0, double t1, double *energy
     return 0;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
-    CvodeWork *w = work(inst);
-    double *y, tret = t, tprev = t, tend = t + h, energy[NE], dx[NX];
+/* (Re)starts the integrator at time t from the full state x. */
+static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, double t, double first_step) {
     const fmi2Real *r = inst->s.r;
-    int k, flag, terminate = 0, restarts = 0;
-    PlantOutputs o;
+    CvodeWork *w = work(inst, x);
+    int k;
+    *wp = w;
     if (w == NULL) return fmu_error(inst, "fmi2DoStep: could not set up the integrator (out of memory?)");
-    y = N_VGetArrayPointer(w->y);
-    plant_read_states(inst, w->full);
-    for (k = 0; k < NE; k++) energy[k] = w->full[X_E + k];
+    memcpy(w->full, x, sizeof w->full);
     for (k = 0; k < w->n; k++) {
-        y[k] = w->full[w->index[k]];
+        N_VGetArrayPointer(w->y)[k] = x[w->index[k]];
         N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
@@ -209,9 +219,23 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     CVodeSVtolerances(w->mem, r[VR_cs_rel_tol], w->abstol);
     CVodeSetMaxNumSteps(w->mem, 100000);
     CVodeSetMaxStep(w->mem, r[VR_cs_max_step] > 0 ? r[VR_cs_max_step] : 0.0);
-    CVodeSetStopTime(w->mem, tend);
+    CVodeSetInitStep(w->mem, first_step);
+    return fmi2OK;
+}
+
+fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
+    CvodeWork *w = NULL;
+    double *y, tret = t, tprev = t, tend = t + h, energy[NE], dx[NX], x[NX];
+    int k, flag, terminate = 0, restarts = 0;
+    fmi2Status status;
+    PlantOutputs o;
+    plant_read_states(inst, x);
+    for (k = 0; k < NE; k++) energy[k] = x[X_E + k];
     /* start with the step size the last step ended with (part of the FMU state, so deterministic) */
-    CVodeSetInitStep(w->mem, inst->s.m.cs_last_step > 0 && inst->s.m.cs_last_step < h ? inst->s.m.cs_last_step : 0.0);
+    status = restart(inst, &w, x, t, inst->s.m.cs_last_step > 0 && inst->s.m.cs_last_step < h ? inst->s.m.cs_last_step : 0.0);
+    if (status != fmi2OK) return status;
+    CVodeSetStopTime(w->mem, tend);
+    y = N_VGetArrayPointer(w->y);
     while (tret < tend) {
         flag = CVode(w->mem, tend, w->y, &tret, CV_ONE_STEP);
         if (flag < 0)
@@ -239,8 +263,11 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
             if (tret < tend) {
                 if (++restarts > 10000)
                     return fmu_error(inst, "fmi2DoStep: more than 10000 events in one step (chattering at t = %.9g)", tret);
-                if (CVodeReInit(w->mem, tret, w->y) != CV_SUCCESS)
-                    return fmu_error(inst, "fmi2DoStep: CVodeReInit failed at t = %.9g", tret);
+                memcpy(x, w->full, sizeof x);
+                status = restart(inst, &w, x, tret, 0.0);
+                if (status != fmi2OK) return status;
+                CVodeSetStopTime(w->mem, tend);
+                y = N_VGetArrayPointer(w->y);
             }
         }
     }

@@ -15,6 +15,7 @@ typedef struct ModelState {
     int fall_reported;     /* the fall was logged and reported */
     double cs_last_step;   /* Co-Simulation: CVODE's last internal step, the next doStep's first */
     int cs_jac_n;          /* Co-Simulation: size of the Jacobian kept from the last doStep (0: none) */
+    unsigned long long cs_jac_signature; /* which states it is for (bit k: state k) */
     double cs_jac[NX * NX]; /* its entries, column-major: reused for the first Newton setup of a doStep */
 } ModelState;
 

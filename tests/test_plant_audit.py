@@ -74,3 +74,17 @@ def test_model_exchange_fmu_state_round_trip() -> None:
         plant.fmu.freeFMUstate(restored)
     finally:
         plant.free()
+
+
+def test_a_fall_onto_the_fall_points_keeps_the_audit() -> None:
+    """Without support the leg buckles and the body lands on its hip: the fall points' contact and
+    friction work like the foot's and the energy books still balance."""
+    params = {"init.mode": 0, "init.q.trunk_y": 0.93, "human.support": 0, "knee.device": 0, "stop_on_fall": False,
+              "cs.rel_tol": 1e-8, "cs.abs_tol": 1e-9}
+    names = ["energy.residual", "energy.ground_normal", "contact.hip.normal_force", "fallen", "energy.kinetic",
+             "hip_y"]
+    t, out, status = cs_run(params, 5.0, 0.005, names)
+    assert status == "ok" and out["fallen"][-1]
+    assert out["contact.hip.normal_force"].max() > 1000  # landed on the hip point
+    assert out["hip_y"][-1] < 0 and out["energy.kinetic"][-1] < 1e-6  # lies still on the ground
+    assert np.max(np.abs(out["energy.residual"])) < 1e-5 * out["energy.ground_normal"][-1]
