@@ -135,7 +135,7 @@ variables:
   - {name: cs.rel_tol, type: Real, causality: parameter, variability: fixed, start: 0.0001, description: 'Co-Simulation: CVODE relative tolerance', unit: '1', min: 1.0e-14, max: 1}
   - {name: cs.abs_tol, type: Real, causality: parameter, variability: fixed, start: 1.0e-06, description: 'Co-Simulation: CVODE absolute tolerance, scaled by each state''s nominal (angles 1 rad, deformations 0.01 m)', unit: '1', min: 1.0e-16, max: 1}
   - {name: cs.max_step, type: Real, causality: parameter, variability: fixed, start: 0, description: 'Co-Simulation: CVODE maximum step (0: none)', unit: s, min: 0}
-  - {name: knee_damping_cmd, type: Real, causality: input, start: 0, description: 'damper knee: commanded quadratic damping c (T_D = -c qd5 |qd5|)', unit: N.m.s2/rad2, min: 0}
+  - {name: knee_damping_cmd, type: Real, causality: input, start: 0, description: 'damper knee: commanded quadratic damping c (T_D = -c qd5 |qd5|); negative values act as 0', unit: N.m.s2/rad2}
   - {name: knee_current_cmd, type: Real, causality: input, start: 0, description: 'powered knee: commanded motor current, positive = flexion torque', unit: A}
   - {name: walk, type: Boolean, causality: input, start: false, description: 'human intent: walk (true) or stand'}
   - {name: speed_cmd, type: Real, causality: input, start: 1.1, description: 'human intent: intended speed v_i', unit: m/s}

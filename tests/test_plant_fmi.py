@@ -127,10 +127,12 @@ def test_bad_calls_are_errors_not_crashes() -> None:
             plant.fmu.setReal([10_000], [1.0])
         with pytest.raises(FMICallException):
             plant.fmu.setReal([plant.vars["knee_current_cmd"].valueReference], [float("nan")])
-        with pytest.raises(FMICallException):
-            plant.fmu.setReal([plant.vars["knee_damping_cmd"].valueReference], [-1.0])
+        with pytest.raises(FMICallException):  # a fixed parameter after initialization
+            plant.fmu.setInteger([plant.vars["knee.device"].valueReference], [2])
     finally:
         plant.fmu.freeInstance()
+    with pytest.raises(FMICallException):  # out of its range 0..2
+        MEPlant({"knee.device": 3})
     with pytest.raises(FMICallException):
         MEPlant({"human.enabled": True})
     with pytest.raises(FMICallException):  # standing needs the foot on the ground: no equilibrium in the air
