@@ -190,6 +190,8 @@ static void write_outputs(FmuInstance *inst, const double dx[NX], const PlantOut
     r[VR_energy_kinetic] = o->kinetic;
     r[VR_energy_potential] = o->potential;
     r[VR_energy_stored] = o->stored;
+    r[VR_energy_ground_elastic] = o->ground_elastic;
+    r[VR_energy_device_elastic] = o->stored - o->ground_elastic;
     r[VR_energy_initial] = m->energy_initial;
     absorbed = r[VR_energy_ground_normal] + r[VR_energy_ground_tangential] + r[VR_energy_knee_dissipated] +
                r[VR_energy_ankle_dissipated] + r[VR_energy_socket_dissipated];

@@ -300,5 +300,7 @@ variables:
   - {name: energy.kinetic, type: Real, causality: output, description: kinetic energy of the chain, unit: J}
   - {name: energy.potential, type: Real, causality: output, description: gravitational potential energy of the chain, unit: J}
   - {name: energy.stored, type: Real, causality: output, description: 'elastic energy stored in ground, knee, ankle, socket and drive train', unit: J}
+  - {name: energy.ground_elastic, type: Real, causality: output, description: 'elastic energy stored in the ground (normal), (2/5) K d^2.5 per point', unit: J}
+  - {name: energy.device_elastic, type: Real, causality: output, description: 'energy stored in the devices: knee spring and end stops, ankle, socket, series spring and rotor', unit: J}
   - {name: energy.initial, type: Real, causality: output, description: kinetic + potential + stored at the start, unit: J}
   - {name: energy.residual, type: Real, causality: output, description: 'audit: kinetic + potential + stored - initial + absorbed - sources (should stay ~0)', unit: J}

@@ -57,7 +57,7 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
     double q[NJ], qd[NJ], qdd[NJ], tau_app[NJ], tau_human[NJ], tau_dev[NJ], C[NJ], tau[NJ];
     double fext[NJ][3], H[NJ][NJ], A[NJ][NJ], b[NJ], vorg[NJ][2], wf[NJ];
     double pw[NE];
-    double stored = 0.0, grf[2] = {0.0, 0.0};
+    double stored = 0.0, stored_ground = 0.0, grf[2] = {0.0, 0.0};
     int fidx[NJ], nf = 0, j, c, i;
     Kinematics k;
     KneeDevice kd;
@@ -94,7 +94,7 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         dx[X_U + c] = g.du;
         pw[E_GROUND_NORMAL] += g.diss_normal;
         pw[E_GROUND_TANGENTIAL] += g.absorbed_tangential;
-        stored += g.stored;
+        stored_ground += g.stored;
         if (c < NC_FOOT) {
             grf[0] += g.ft;
             grf[1] += g.fn;
@@ -220,7 +220,8 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         out->hip[0] = k.org[J_HIP][0];
         out->hip[1] = k.org[J_HIP][1];
         plant_energy(&k, qd, p->gravity, &out->kinetic, &out->potential);
-        out->stored = stored;
+        out->stored = stored + stored_ground;
+        out->ground_elastic = stored_ground;
         for (i = 0; i < NE; i++) out->power[i] = pw[i];
     }
     return 0;

@@ -80,7 +80,8 @@ typedef struct {
     double motor_current, motor_velocity, electrical_power, rotor_power, motor_voltage;
     double grf[2], trunk_force[2], hip[2];
     int human_state;
-    double kinetic, potential, stored; /* energies (J) */
+    double kinetic, potential, stored; /* energies (J); stored = ground_elastic + device springs */
+    double ground_elastic;
     double power[NE];                  /* derivatives of the energy accumulators */
 } PlantOutputs;
 

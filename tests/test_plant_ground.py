@@ -23,8 +23,8 @@ def test_static_sink_of_750_N_on_the_two_foot_points() -> None:
     half = 0.0875
     params = {**RIGID, "init.mode": 0, "init.q.trunk_y": 0.92, "foot.heel_x": cx - half, "foot.ball_x": cx + half}
     push = {"trunk_force_y_ext": -(750.0 - TOTAL_MASS * G)}  # total 750 N on the foot
-    t, out, status = cs_run(params, 3.0, 0.01, ["heel_y", "ball_y", "grf_y", "contact.heel.normal_force"],
-                            inputs=lambda _t: push)
+    t, out, status = cs_run(params, 3.0, 0.01, ["heel_y", "ball_y", "grf_y", "contact.heel.normal_force",
+                                                "energy.ground_elastic"], inputs=lambda _t: push)
     assert status == "ok"
     assert out["grf_y"][-1] == pytest.approx(750.0, rel=1e-4)
     assert out["contact.heel.normal_force"][-1] == pytest.approx(375.0, rel=1e-3)
@@ -32,6 +32,9 @@ def test_static_sink_of_750_N_on_the_two_foot_points() -> None:
         sink_mm = -out[point][-1] * 1e3
         assert sink_mm == pytest.approx(15.2, abs=0.2)
         assert sink_mm == pytest.approx((375.0 / K_GROUND) ** (2 / 3) * 1e3, rel=1e-3)
+    # stored elastic energy of the two points: integral of K d^1.5 = (2/5) K d^2.5 each
+    depths = -np.array([out["heel_y"][-1], out["ball_y"][-1]])
+    assert out["energy.ground_elastic"][-1] == pytest.approx(sum(0.4 * K_GROUND * depths ** 2.5), rel=1e-6)
 
 
 def test_standing_holds_still_for_10_s() -> None:
