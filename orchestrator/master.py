@@ -18,20 +18,22 @@ from __future__ import annotations
 
 import math
 import time as wallclock
+import traceback
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi2 import FMU2Slave
 
-from orchestrator.errors import ScenarioError
-from orchestrator.fmu import FmuFile, LogBook, instantiate
+from orchestrator.errors import ScenarioError, UserError
+from orchestrator.fmu import LogBook, instantiate
 from orchestrator.intent import Schedule, start_value
 from orchestrator.plant import CsPlant, Event, MePlant, PlantStop, make_plant
 from orchestrator.recorder import Recorder
 from orchestrator.sensors import SensorChain
+from orchestrator.values import Reader, set_values
 from orchestrator.wiring import PLANT, ControllerPlan, Link, Plan
 
 STATUS_LABELS = {1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
@@ -48,31 +50,6 @@ class RunResult:
     steps: int = 0
 
 
-class _Reader:
-    """Reads a fixed set of variables of one instance with one call per type."""
-
-    def __init__(self, fmu: FmuFile, names: list[str]) -> None:
-        self.groups: dict[str, tuple[list[str], list[int]]] = {}
-        for name in dict.fromkeys(names):
-            port = fmu.ports[name]
-            kind = "Integer" if port.type == "Enumeration" else port.type
-            names_, refs = self.groups.setdefault(kind, ([], []))
-            names_.append(name)
-            refs.append(port.value_reference)
-
-    def read(self, instance: FMU2Model | FMU2Slave, into: dict[str, Any]) -> None:
-        for kind, (names, refs) in self.groups.items():
-            if kind == "Real":
-                values: list[Any] = instance.getReal(refs)
-            elif kind == "Integer":
-                values = instance.getInteger(refs)
-            elif kind == "Boolean":
-                values = instance.getBoolean(refs)
-            else:
-                values = instance.getString(refs)
-            into.update(zip(names, values))
-
-
 class _Controller:
     def __init__(self, plan: ControllerPlan, links_in: list[Link], links_out: list[Link]) -> None:
         self.plan = plan
@@ -81,30 +58,14 @@ class _Controller:
         self.links_in = links_in
         outputs = [p.name for p in plan.fmu.ports.values() if p.causality == "output"
                    and p.type in ("Real", "Integer", "Boolean", "Enumeration")]
-        self.reader = _Reader(plan.fmu, outputs)
+        self.reader = Reader(plan.fmu.ports, outputs)
         self.outputs: dict[str, Any] = {}
         self.applied: dict[str, Any] = {}  # the outputs the plant sees (after the actuation delay)
         self.delay: deque[dict[str, Any]] = deque()
         self.inputs: dict[str, Any] = {}
 
     def set_values(self, values: dict[str, Any]) -> None:
-        ports = self.plan.fmu.ports
-        groups: dict[str, tuple[list[int], list[Any]]] = {}
-        for name, value in values.items():
-            port = ports[name]
-            kind = "Integer" if port.type == "Enumeration" else port.type
-            refs, vals = groups.setdefault(kind, ([], []))
-            refs.append(port.value_reference)
-            vals.append(value)
-        for kind, (refs, vals) in groups.items():
-            if kind == "Real":
-                self.instance.setReal(refs, [float(v) for v in vals])
-            elif kind == "Integer":
-                self.instance.setInteger(refs, [int(round(float(v))) for v in vals])
-            elif kind == "Boolean":
-                self.instance.setBoolean(refs, [bool(v) for v in vals])
-            else:
-                self.instance.setString(refs, [str(v) for v in vals])
+        set_values(self.instance, self.plan.fmu.ports, values)
 
 
 class Master:
@@ -144,7 +105,7 @@ class Master:
             plant_names.add("fallen")
         plant_inputs = {n for n in plant_names if plan.plant.ports[n].causality == "input"}
         self.plant_inputs_recorded = plant_inputs
-        self.plant_reader = _Reader(plan.plant, sorted(plant_names - plant_inputs))
+        self.plant_reader = Reader(plan.plant.ports, sorted(plant_names - plant_inputs))
         self.plant_logbook = LogBook("plant")
         for name, cplan in plan.controllers.items():
             links_in = [link for link in plan.links if link.target == name]
@@ -224,7 +185,8 @@ class Master:
                 continue
             instance, dot, port = column.partition(".")
             if dot and instance in self.controllers:
-                values.append(self.controllers[instance].outputs.get(port, self._controller_value(instance, port)))
+                outputs = self.controllers[instance].outputs
+                values.append(outputs[port] if port in outputs else self._controller_value(instance, port))
             elif column in self.plant_values:
                 values.append(self.plant_values[column])
             else:
@@ -302,6 +264,13 @@ class Master:
             self._last_row(t)
         except KeyboardInterrupt:
             status, reason = "failed", f"interrupted by the user at t = {t:.6g} s"
+            self._last_row(t)
+        except UserError as exc:  # e.g. an FMU binary that cannot be loaded
+            status, reason = "failed", str(exc)
+            self._last_row(t)
+        except Exception as exc:  # a bug of ours: keep the results and say where, with the traceback on stderr
+            traceback.print_exc()
+            status, reason = "failed", f"{self.where}: internal error {type(exc).__name__}: {exc}"
             self._last_row(t)
         finally:
             self._shutdown()

@@ -23,10 +23,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from orchestrator.fmu import FmuFile, LogBook, instantiate
+from orchestrator.values import set_values
 
 TIME_EPS = 1e-12
 MAX_EVENTS_PER_INTERVAL = 10000
@@ -124,21 +124,7 @@ class _PlantBase:
         self.events: list[Event] = []
 
     def set_values(self, values: dict[str, Any]) -> None:
-        by_type: dict[str, tuple[list[int], list[Any]]] = {}
-        for name, value in values.items():
-            port = self.fmu.ports[name]
-            refs, vals = by_type.setdefault(port.type, ([], []))
-            refs.append(port.value_reference)
-            vals.append(value)
-        for kind, (refs, vals) in by_type.items():
-            if kind == "Real":
-                self.instance.setReal(refs, [float(v) for v in vals])
-            elif kind in ("Integer", "Enumeration"):
-                self.instance.setInteger(refs, [int(v) for v in vals])
-            elif kind == "Boolean":
-                self.instance.setBoolean(refs, [bool(v) for v in vals])
-            else:
-                self.instance.setString(refs, [str(v) for v in vals])
+        set_values(self.instance, self.fmu.ports, values)
 
     def reason(self, what: str, exc: BaseException) -> str:
         detail = self.logbook.last_problem()
@@ -323,4 +309,3 @@ def make_plant(fmu: FmuFile, interface: str, logbook: LogBook) -> MePlant | CsPl
     return MePlant(fmu, logbook) if interface == "model_exchange" else CsPlant(fmu, logbook)
 
 
-__all__ = ["CsPlant", "Event", "FMICallException", "MePlant", "PlantStop", "make_plant"]

@@ -15,6 +15,7 @@ from typing import Any
 from orchestrator.errors import ScenarioError, suggest
 from orchestrator.fmu import FmuFile, Port
 from orchestrator.scenario import Scenario
+from orchestrator.sensors import SensorChain
 from orchestrator.units import conversion, parse_unit, si_unit, UnitSyntaxError
 
 PLANT = "plant"
@@ -324,6 +325,10 @@ def plan(scenario: Scenario, plant: FmuFile, controllers: dict[str, FmuFile]) ->
                                 "a plant output", suggest(signal, outputs))
         if port.type != "Real":
             raise ScenarioError(file, f"sensors.{signal}", f"plant.{signal} is {port.type}", "a Real output")
+        try:
+            SensorChain(signal, scenario.sensors[signal], base, scenario.seed)
+        except ValueError as exc:
+            raise ScenarioError(file, f"sensors.{signal}", str(exc), "a stage that fits the base step") from None
         sensor_ports[signal] = port
 
     plant_parameters = _parameters(file, "plant.parameters", plant, scenario.plant_parameters, False, warnings)

@@ -32,7 +32,7 @@ def _synthetic(fall_at: float | None = None) -> dict[str, np.ndarray]:
         d["hip_x"][i] = 1.1 * max(0.0, time[i] - 1.0) if i < 2120 else 1.1 * 9.6 + 1.4 * (time[i] - 10.6)
     for s in strikes:
         period = periods[s]
-        res_end, int_start, int_end = round(0.55 * period), round(0.45 * period), round(1.05 * period)
+        res_end, int_start = round(0.55 * period), round(0.45 * period)
         for j in range(period if s != strikes[-1] else n - s):
             i = s + j
             if i >= n:

@@ -128,7 +128,7 @@ def test_relative_paths_resolve_against_scenario_file(tmp_path: Path, fmus: dict
     data = _base(fmus)
     data["plant"]["fmu"] = "../../fmus/orch_first_order.fmu"
     data["controllers"]["ctrl"]["fmu"] = "../../fmus/orch_p_controller.fmu"
-    path = _write(folder, data)
+    _write(folder, data)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
@@ -153,3 +153,27 @@ def test_resolved_scenario_written_beside_results(tmp_path: Path, fmus: dict[str
     first = read_csv(tmp_path / "out" / "result.csv")
     second = read_csv(tmp_path / "again" / "result.csv")
     assert len(first["time"]) == 11 and (first["x"] == second["x"]).all()
+
+
+def test_sensor_stage_that_does_not_fit_the_grid(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    from orchestrator.runner import prepare
+
+    data = _base(fmus)
+    data["sensors"] = {"x": [{"type": "butterworth", "cutoff_hz": 150.0}]}
+    with pytest.raises(ScenarioError) as info:
+        prepare(load(_write(tmp_path, data)))
+    assert info.value.key == "sensors.x" and "Nyquist" in info.value.problem
+
+
+def test_validate_command(fmus: dict[str, Path]) -> None:
+    import subprocess
+    import sys
+
+    scenario = Path(__file__).resolve().parent / "data" / "orch_first_order_p.yaml"
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "validate", str(scenario),
+                           "--set", "controllers.ctrl.actuation_delay=2"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert f"{scenario}: valid" in done.stdout
+    assert "controller ctrl: orch_p_controller.fmu, step 0.005 s, actuation delay 2" in done.stdout
+    assert "plant.x -> ctrl.y" in done.stdout and "ctrl.u -> plant.u" in done.stdout
+    assert "200 steps to 1.0 s" in done.stdout
