@@ -84,3 +84,24 @@ def test_time_events(tmp_path: Path, t_first: float, period: float) -> None:
     assert summary["events"]["time"] >= len(expected) - (1 if t_first == 0.0 else 0)
     summary_file = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary_file["status"] == "completed"
+
+
+def test_input_changes_reach_event_mode(tmp_path: Path) -> None:
+    """z = u - level flips because the held input changes at a communication point (CVODE cannot see it);
+    armed is a Boolean input, so its change is set in Event Mode."""
+    data = {"plant": {"fmu": str(test_fmu("orch_threshold")), "parameters": {"level": 0.5}},
+            "intent": {"armed": [{"at": 0.05, "value": True}],
+                       "u": [{"at": 0.1, "value": 1.0}, {"at": 0.2, "value": 0.0}, {"at": 0.3, "value": 0.2}]},
+            "step": H, "stop_time": 0.4, "report": False}
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "completed", summary["reason"]
+    result = read_csv(tmp_path / "out" / "result.csv")
+    assert result["armed_at"][-1] == pytest.approx(0.05, abs=1e-12)
+    assert int(result["crossings"][-1]) == 2  # up at 0.1, down at 0.2; 0.2 at 0.3 stays below
+    assert _event_times(result["last_crossing"]) == pytest.approx([0.1, 0.2], abs=1e-12)
+    above = result["above"] > 0.5
+    inside = (result["time"] >= 0.1 - 1e-12) & (result["time"] < 0.2 - 1e-12)
+    assert np.array_equal(above, inside)
+    assert summary["events"]["input"] == 3  # armed at 0.05 (discrete input), the crossings at 0.1 and 0.2

@@ -1,0 +1,54 @@
+/* z = u - level: a crossing caused by an input change at a communication point must reach event mode. */
+#include "fmu_glue.h"
+
+fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
+void model_free(FmuInstance *inst) { (void)inst; }
+fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
+
+fmi2Status model_exit_initialization(FmuInstance *inst) {
+    inst->s.m.was_armed = inst->s.b[VR_armed] ? 1 : 0;
+    inst->s.b[VR_above] = inst->s.r[VR_u] > inst->s.r[VR_level];
+    return model_evaluate(inst);
+}
+
+fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
+
+fmi2Status model_evaluate(FmuInstance *inst) {
+    inst->s.r[VR_der_x_] = 1.0;
+    return fmi2OK;
+}
+
+fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
+    z[0] = inst->s.r[VR_u] - inst->s.r[VR_level];
+    return fmi2OK;
+}
+
+fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
+    const fmi2Boolean above = inst->s.r[VR_u] > inst->s.r[VR_level];
+    const int armed = inst->s.b[VR_armed] ? 1 : 0;
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    if (armed != inst->s.m.was_armed) {
+        inst->s.m.was_armed = armed;
+        inst->s.r[VR_armed_at] = inst->s.time;
+    }
+    if (above != inst->s.b[VR_above]) {
+        inst->s.b[VR_above] = above;
+        if (armed) {
+            inst->s.i[VR_crossings] += 1;
+            inst->s.r[VR_last_crossing] = inst->s.time;
+        }
+    }
+    return model_evaluate(inst);
+}
+
+fmi2Status model_completed_step(FmuInstance *inst, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate) {
+    (void)inst;
+    *enter_event_mode = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}
