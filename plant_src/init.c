@@ -37,12 +37,25 @@ static double lowest_foot_point(const PlantParams *p, const double x[NX]) {
     return lo;
 }
 
+/* Powered knee at rest: the rotor is in equilibrium when the series spring carries the motor torque
+   (friction vanishes at rest), i.e. gear = theta_k + n k_tau I / k_series with the current the limits allow. */
+static void relax_drive(const PlantParams *p, const PlantInputs *u, double x[NX]) {
+    double i = u->knee_current_cmd;
+    if (!(i == i)) i = 0.0;
+    if (i > p->i_max) i = p->i_max;
+    if (i < -p->i_max) i = -p->i_max;
+    if (p->r_motor > 0 && fabs(i) * p->r_motor > p->u_max) i = (i > 0 ? 1.0 : -1.0) * p->u_max / p->r_motor;
+    x[X_GEAR] = -x[X_Q + J_KNEE];
+    if (p->knee_device == KNEE_POWERED && p->k_series > 0) x[X_GEAR] += p->n_gear * p->k_tau * i / p->k_series;
+}
+
 /* static residual tau_applied - tau_needed at rest for the joints in idx */
-static int static_residual(const PlantParams *pi, const PlantInputs *ui, const double x[NX], const int *idx, int n,
+static int static_residual(const PlantParams *pi, const PlantInputs *ui, double x[NX], const int *idx, int n,
                            double *res) {
     double dx[NX];
     PlantOutputs o;
     int i;
+    relax_drive(pi, ui, x);
     if (plant_rhs(pi, ui, 0.0, x, dx, &o) != 0) return -1;
     for (i = 0; i < n; i++) res[i] = o.tau_applied[idx[i]] - o.tau[idx[i]];
     return 0;
@@ -87,7 +100,7 @@ static double norm(const double *r, int n) {
 }
 
 static int solve_standing(const PlantParams *p, const PlantInputs *u, double x[NX], char *msg, int msg_len) {
-    static const int candidates[] = {J_TRUNK_Y, J_HIP, J_SOCKET_Y, J_SOCKET_ROT, J_KNEE, J_TUBE_Y, J_TUBE_ROT, J_ANKLE};
+    static const int candidates[] = {J_TRUNK_Y, J_TRUNK_ROT, J_HIP, J_SOCKET_Y, J_SOCKET_ROT, J_KNEE, J_TUBE_Y, J_TUBE_ROT, J_ANKLE};
     PlantParams pi = *p;
     PlantInputs ui = *u;
     int idx[NJ], n = 0, j, it;

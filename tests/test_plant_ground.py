@@ -37,9 +37,12 @@ def test_static_sink_of_750_N_on_the_two_foot_points() -> None:
     assert out["energy.ground_elastic"][-1] == pytest.approx(sum(0.4 * K_GROUND * depths ** 2.5), rel=1e-6)
 
 
-def test_standing_holds_still_for_10_s() -> None:
+@pytest.mark.parametrize("variant", [{}, {"knee.device": 0}, {"knee.device": 2}, {"socket.enabled": True},
+                                     {"joint.trunk_rot.mode": 0}], ids=["damper", "none", "powered", "socket",
+                                                                        "forward_trunk"])
+def test_standing_holds_still_for_10_s(variant: dict) -> None:
     names = ["hip_x", "hip_y", "heel_x", "heel_y", "ball_x", "ball_y", "knee_angle", "fallen"]
-    t, out, status = cs_run({"init.mode": 1, "human.support": 1}, 10.0, 0.01, names)
+    t, out, status = cs_run({"init.mode": 1, "human.support": 1, **variant}, 10.0, 0.01, names)
     assert status == "ok" and t[-1] == pytest.approx(10.0)
     assert not out["fallen"].any()
     for name in names[:6]:
