@@ -51,7 +51,7 @@ class RunResult:
 
 
 class _Controller:
-    def __init__(self, plan: ControllerPlan, links_in: list[Link], links_out: list[Link]) -> None:
+    def __init__(self, plan: ControllerPlan, links_in: list[Link]) -> None:
         self.plan = plan
         self.logbook = LogBook(plan.name)
         self.instance: FMU2Slave = instantiate(plan.fmu, "co_simulation", plan.name, self.logbook)  # type: ignore
@@ -77,7 +77,6 @@ class Master:
         self.recorder = recorder
         self.progress = progress
         self.scenario = plan.scenario
-        self.values: dict[str, Any] = {}  # column name -> latest value
         self.plant: MePlant | CsPlant | None = None
         self.controllers: dict[str, _Controller] = {}
         self.chains: dict[str, SensorChain] = {}
@@ -104,13 +103,10 @@ class Master:
         if "fallen" in plan.plant.ports and plan.plant.ports["fallen"].causality == "output":
             plant_names.add("fallen")
         plant_inputs = {n for n in plant_names if plan.plant.ports[n].causality == "input"}
-        self.plant_inputs_recorded = plant_inputs
         self.plant_reader = Reader(plan.plant.ports, sorted(plant_names - plant_inputs))
         self.plant_logbook = LogBook("plant")
         for name, cplan in plan.controllers.items():
-            links_in = [link for link in plan.links if link.target == name]
-            links_out = [link for link in plan.links if link.source == name]
-            self.controllers[name] = _Controller(cplan, links_in, links_out)
+            self.controllers[name] = _Controller(cplan, [link for link in plan.links if link.target == name])
         self.plant = make_plant(plan.plant, self.scenario.plant_interface, self.plant_logbook)
 
     def _plant_inputs(self, t: float) -> dict[str, Any]:

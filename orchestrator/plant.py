@@ -26,6 +26,7 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from orchestrator.fmu import FmuFile, LogBook, instantiate
+from orchestrator.intent import start_value
 from orchestrator.values import set_values
 
 TIME_EPS = 1e-12
@@ -122,6 +123,9 @@ class _PlantBase:
         self.logbook = logbook
         self.time = 0.0
         self.events: list[Event] = []
+        # the value every input holds now: its start value until the master sets it
+        self.current_inputs: dict[str, Any] = {p.name: start_value(p.type, p.start) for p in fmu.ports.values()
+                                               if p.causality == "input"}
 
     def set_values(self, values: dict[str, Any]) -> None:
         set_values(self.instance, self.fmu.ports, values)
@@ -147,7 +151,6 @@ class MePlant(_PlantBase):
         self._z = np.zeros(self.nz)
         self._discrete_inputs = {p.name for p in fmu.ports.values()
                                  if p.causality == "input" and (p.type != "Real" or p.variability == "discrete")}
-        self.current_inputs: dict[str, Any] = {}
 
     def initialize(self, parameters: dict[str, Any], inputs: dict[str, Any], start: float, stop: float,
                    tolerance: float, max_step: float | None) -> None:
@@ -156,7 +159,7 @@ class MePlant(_PlantBase):
         self.set_values(parameters)
         fmu.enterInitializationMode()
         self.set_values(inputs)
-        self.current_inputs = dict(inputs)
+        self.current_inputs.update(inputs)
         fmu.exitInitializationMode()
         self.time = start
         self._event_iteration()
@@ -275,7 +278,6 @@ class CsPlant(_PlantBase):
     def __init__(self, fmu: FmuFile, logbook: LogBook, instance_name: str = "plant") -> None:
         super().__init__(fmu, logbook)
         self.instance = instantiate(fmu, "co_simulation", instance_name, logbook)
-        self.current_inputs: dict[str, Any] = {}
 
     def initialize(self, parameters: dict[str, Any], inputs: dict[str, Any], start: float, stop: float,
                    tolerance: float, max_step: float | None) -> None:
@@ -283,7 +285,7 @@ class CsPlant(_PlantBase):
         self.set_values(parameters)
         self.instance.enterInitializationMode()
         self.set_values(inputs)
-        self.current_inputs = dict(inputs)
+        self.current_inputs.update(inputs)
         self.instance.exitInitializationMode()
         self.time = start
 

@@ -46,6 +46,8 @@ def test_stand_with_damping_knee(damping_run: Path) -> None:
     data = read_csv(damping_run / "result.csv")
     assert np.allclose(data["time"], np.arange(2001) * 0.005, atol=1e-9)
     assert np.all(data["fallen"] == 0)
+    assert not [name for name, column in data.items() if np.isnan(column).any()]  # every column has values
+    assert np.all(data["trunk_force_x_ext"] == 0.0)  # an undriven plant input records its start value
     assert np.ptp(data["hip_y"]) < 0.01  # standing still
     # the controller saw the knee angle through the 12-bit encoder
     counts = data["sensed.knee_angle"] / (2 * math.pi / 4096)
