@@ -105,3 +105,12 @@ def test_input_changes_reach_event_mode(tmp_path: Path) -> None:
     inside = (result["time"] >= 0.1 - 1e-12) & (result["time"] < 0.2 - 1e-12)
     assert np.array_equal(above, inside)
     assert summary["events"]["input"] == 3  # armed at 0.05 (discrete input), the crossings at 0.1 and 0.2
+
+
+def test_step_event(tmp_path: Path) -> None:
+    """completedIntegratorStep is called at the end of each integration segment; the FMU asks for an event at
+    its first call from 0.0123 s on, i.e. at the communication point 0.015 s."""
+    summary, data = _run(tmp_path, test_fmu("orch_threshold"), {"step_event_after": 0.0123}, 0.05)
+    assert summary["events"]["step"] == 1
+    assert data["step_event_time"][-1] == pytest.approx(0.015, abs=1e-12)
+    assert np.all(data["step_event_time"][data["time"] < 0.015 - 1e-12] == -1)

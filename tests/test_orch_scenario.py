@@ -177,3 +177,18 @@ def test_validate_command(fmus: dict[str, Path]) -> None:
     assert "controller ctrl: orch_p_controller.fmu, step 0.005 s, actuation delay 2" in done.stdout
     assert "plant.x -> ctrl.y" in done.stdout and "ctrl.u -> plant.u" in done.stdout
     assert "200 steps to 1.0 s" in done.stdout
+
+
+def test_swapped_controller_keeps_the_parameters_it_has(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    data = _base(fmus)
+    data["controllers"]["ctrl"]["parameters"] = {"K": 2.5, "r": 0.5}
+    data["stop_time"] = 0.05
+    path = _write(tmp_path, data)
+    other = test_fmu("orch_error_controller")
+    summary = run_scenario(path, tmp_path / "out", controllers=[f"ctrl={other}"], progress=False)
+    assert summary["status"] == "completed"
+    assert summary["fmus"]["ctrl"]["model_name"] == "orch_error_controller"
+    assert any("controllers.ctrl.parameters.r: orch_error_controller.fmu has no parameter 'r'" in w
+               for w in summary["warnings"])
+    result = read_csv(tmp_path / "out" / "result.csv")
+    assert result["ctrl.u"][0] == pytest.approx(-2.5 * 1.0)  # K = 2.5 kept: u = -K*y with y = x0 = 1

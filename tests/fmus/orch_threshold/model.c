@@ -32,6 +32,11 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
     info->valuesOfContinuousStatesChanged = fmi2False;
     info->nextEventTimeDefined = fmi2False;
     info->nextEventTime = 0.0;
+    if (inst->s.m.step_event_pending) {
+        inst->s.m.step_event_pending = 0;
+        inst->s.m.step_event_done = 1;
+        inst->s.r[VR_step_event_time] = inst->s.time;
+    }
     if (armed != inst->s.m.was_armed) {
         inst->s.m.was_armed = armed;
         inst->s.r[VR_armed_at] = inst->s.time;
@@ -47,8 +52,11 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
 }
 
 fmi2Status model_completed_step(FmuInstance *inst, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate) {
-    (void)inst;
     *enter_event_mode = fmi2False;
+    if (!inst->s.m.step_event_done && inst->s.time >= inst->s.r[VR_step_event_after]) {
+        inst->s.m.step_event_pending = 1;
+        *enter_event_mode = fmi2True;
+    }
     *terminate = fmi2False;
     return fmi2OK;
 }

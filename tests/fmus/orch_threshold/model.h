@@ -3,7 +3,9 @@
 #define MODEL_H
 
 typedef struct ModelState {
-    int was_armed; /* armed at the previous event update */
+    int was_armed;          /* armed at the previous event update */
+    int step_event_pending; /* completedIntegratorStep asked for an event */
+    int step_event_done;    /* the step event has happened */
 } ModelState;
 
 #endif
