@@ -58,3 +58,24 @@ def test_vendor_ports_unknown_without_connections(tmp_path: Path, vendor_fmu: Pa
     path.write_text(yaml.safe_dump(data))
     summary = run_scenario(path, tmp_path / "out", progress=False)
     assert any("vendor.meas is not connected" in w for w in summary["warnings"])
+
+
+def test_vendor_controller_drives_the_plant(built_fmus: Path, tmp_path: Path, vendor_fmu: Path) -> None:
+    root = Path(__file__).resolve().parent.parent
+    data = {"plant": {"fmu": str(root / "fmus" / "plant.fmu"), "parameters": {"knee.device": 1}},
+            "controllers": {"vendor": {"fmu": str(vendor_fmu), "step": H,
+                                       "parameters": {"gain": -200.0, "setpoint": 0.0}}},
+            "auto_connect": False,
+            "connections": [{"from": "plant.knee_angle", "to": "vendor.meas"},
+                            {"from": "vendor.act", "to": "plant.knee_damping_cmd"}],
+            "sensors": {"knee_angle": [{"type": "quantize", "counts_per_rev": 4096}]},
+            "record": ["knee_angle", "sensed.knee_angle", "knee_damping_cmd", "vendor.act", "fallen"],
+            "stop_time": 1.0, "report": False}
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "completed", summary["reason"]
+    result = read_csv(tmp_path / "out" / "result.csv")
+    assert np.allclose(result["vendor.act"][:-1], 200.0 * result["sensed.knee_angle"][:-1], atol=1e-9)
+    assert np.array_equal(result["knee_damping_cmd"], result["vendor.act"])
+    assert np.all(result["vendor.act"] > 0)
