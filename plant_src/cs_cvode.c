@@ -277,18 +277,24 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     plant_write_states(inst, w->full);
     inst->s.outputs_stale = 1;
     {
-        realtype hlast = 0.0;
-        long nsteps = 0, nrhs = 0, njac = 0, ngev = 0;
+        realtype hlast = 0.0, hnext = 0.0;
+        long nsteps = 0, nrhs = 0, njac = 0, ngev = 0, ncf = 0, netf = 0, nsetups = 0;
         CVodeGetLastStep(w->mem, &hlast);
-        inst->s.m.cs_last_step = hlast;
+        /* the step CVODE would take next (the last one may be cut short by the stop time) */
+        CVodeGetCurrentStep(w->mem, &hnext);
+        inst->s.m.cs_last_step = hnext;
         if (inst->logging_on) {
             CVodeGetNumSteps(w->mem, &nsteps);
             CVodeGetNumRhsEvals(w->mem, &nrhs);
             CVodeGetNumJacEvals(w->mem, &njac);
             CVodeGetNumGEvals(w->mem, &ngev);
+            CVodeGetNumNonlinSolvConvFails(w->mem, &ncf);
+            CVodeGetNumErrTestFails(w->mem, &netf);
+            CVodeGetNumLinSolvSetups(w->mem, &nsetups);
             fmu_log(inst, fmi2OK, "logAll",
-                    "doStep %.9g + %g: %d states, %ld steps, %ld rhs, %ld jacobians, %ld root evaluations, last step %g",
-                    t, h, w->n, nsteps, nrhs, njac, ngev, hlast);
+                    "doStep %.9g + %g: %d states, %ld steps, %ld rhs, %ld jacobians, %ld root evaluations, "
+                    "%ld convergence failures, %ld error test failures, %ld setups, last step %g",
+                    t, h, w->n, nsteps, nrhs, njac, ngev, ncf, netf, nsetups, hlast);
         }
     }
     if (plant_evaluate_at(inst, tend, w->full, dx, &o) == 0) plant_check_fall(inst, &o, &terminate);
