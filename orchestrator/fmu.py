@@ -160,7 +160,7 @@ _next_logbook_id = 1
 
 
 def _dispatch(component: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
-    book = _LOGBOOKS.get(int(component or 0))
+    book = _LOGBOOKS.get(int(component or 0))  # type: ignore[call-overload]
     if book is not None:
         book._log(component, instance, status, category, message)
     else:  # an FMU instantiated with FMPy's default callbacks: print, as FMPy would

@@ -102,26 +102,26 @@ SENSOR_STAGES: dict[str, dict[str, tuple]] = {
     "delay": {"samples": (COUNT, True, None)},
 }
 
-INTENT_ITEM = ("record", {
+INTENT_ITEM: tuple = ("record", {
     "at": (TIME, False, None),
     "ramp": (("list", TIME), False, None),
     "value": (SCALAR, True, None),
 })
 
-CONTROLLER = ("record", {
+CONTROLLER: tuple = ("record", {
     "fmu": (STRING, True, None),
     "step": (OPTIONAL_POSITIVE, False, None),
     "parameters": (PARAMETERS, False, {}),
     "actuation_delay": (COUNT, False, 0),
 })
 
-CONNECTION = ("record", {
+CONNECTION: tuple = ("record", {
     "from": (STRING, True, None),
     "to": (STRING, True, None),
     "conversion": (("record", {"gain": (NUMBER, False, 1.0), "offset": (NUMBER, False, 0.0)}), False, None),
 })
 
-SCHEMA = ("record", {
+SCHEMA: tuple = ("record", {
     "name": (STRING, False, None),
     "description": (_leaf(lambda v: isinstance(v, str), "a string"), False, ""),
     "plant": (("record", {

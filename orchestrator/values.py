@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeAlias
 
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from orchestrator.fmu import Port
 
-Instance = FMU2Model | FMU2Slave
+Instance: TypeAlias = FMU2Model | FMU2Slave
 
 
 def _kind(port: Port) -> str:

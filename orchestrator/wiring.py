@@ -185,12 +185,12 @@ def _step_plan(scenario: Scenario, fmus: dict[str, FmuFile]) -> tuple[float, dic
             raise ScenarioError(file, f"controllers.{name}.step", f"{fmu.path.name} declares no default step size",
                                 "a step size in s")
         steps[name] = float(step)
-    base = scenario.step if scenario.step is not None else (min(steps.values()) if steps else None)
-    if base is None:
-        if scenario.plant_interface == "co_simulation" and fmus[PLANT].default_step:
-            base = fmus[PLANT].default_step
-        else:
-            raise ScenarioError(file, "step", "no controllers and no step given", "a communication step in s")
+    chosen = scenario.step if scenario.step is not None else (min(steps.values()) if steps else None)
+    if chosen is None and scenario.plant_interface == "co_simulation":
+        chosen = fmus[PLANT].default_step
+    if chosen is None:
+        raise ScenarioError(file, "step", "no controllers and no step given", "a communication step in s")
+    base: float = chosen
     for name, step in steps.items():
         fmu = fmus[name]
         ratio = step / base
@@ -289,10 +289,10 @@ def plan(scenario: Scenario, plant: FmuFile, controllers: dict[str, FmuFile]) ->
             for port in fmu.ports.values():
                 if port.causality != "input" or (name, port.name) in driven:
                     continue
-                source_port = plant_outputs.get(port.name)
-                if source_port is None or not _types_compatible(source_port.type, port.type):
+                match = plant_outputs.get(port.name)
+                if match is None or not _types_compatible(match.type, port.type):
                     continue
-                link = Link(PLANT, source_port, name, port, sensed=True, origin="auto_connect")
+                link = Link(PLANT, match, name, port, sensed=True, origin="auto_connect")
                 link.gain, link.offset = _unit_gain(file, "auto_connect", link, fmus)
                 drive(name, port, "auto_connect", "auto_connect")
                 links.append(link)
@@ -318,26 +318,26 @@ def plan(scenario: Scenario, plant: FmuFile, controllers: dict[str, FmuFile]) ->
 
     sensor_ports: dict[str, Port] = {}
     for signal in scenario.sensors:
-        port = plant.ports.get(signal)
-        if port is None or port.causality != "output":
+        signal_port = plant.ports.get(signal)
+        if signal_port is None or signal_port.causality != "output":
             outputs = [p.name for p in plant.ports.values() if p.causality == "output"]
             raise ScenarioError(file, f"sensors.{signal}", f"the plant has no output {signal!r}",
                                 "a plant output", suggest(signal, outputs))
-        if port.type != "Real":
-            raise ScenarioError(file, f"sensors.{signal}", f"plant.{signal} is {port.type}", "a Real output")
+        if signal_port.type != "Real":
+            raise ScenarioError(file, f"sensors.{signal}", f"plant.{signal} is {signal_port.type}", "a Real output")
         try:
             SensorChain(signal, scenario.sensors[signal], base, scenario.seed)
         except ValueError as exc:
             raise ScenarioError(file, f"sensors.{signal}", str(exc), "a stage that fits the base step") from None
-        sensor_ports[signal] = port
+        sensor_ports[signal] = signal_port
 
     plant_parameters = _parameters(file, "plant.parameters", plant, scenario.plant_parameters, False, warnings)
     controller_plans: dict[str, ControllerPlan] = {}
-    for name, spec in scenario.controllers.items():
-        parameters = _parameters(file, f"controllers.{name}.parameters", controllers[name], spec.parameters,
+    for name, controller in scenario.controllers.items():
+        parameters = _parameters(file, f"controllers.{name}.parameters", controllers[name], controller.parameters,
                                  name in scenario.swapped, warnings)
         controller_plans[name] = ControllerPlan(name, controllers[name], steps[name], int(round(steps[name] / base)),
-                                                parameters, spec.actuation_delay)
+                                                parameters, controller.actuation_delay)
 
     record = _record_names(scenario, fmus, links, warnings)
     return Plan(scenario=scenario, plant=plant, controllers=controller_plans, links=links, base_step=base,
