@@ -71,6 +71,11 @@ def _validate(args: argparse.Namespace) -> int:
             print(f"  intent -> plant.{name}")
         for warning in checked.warnings:
             print(f"  warning: {warning}")
+        from fmpy.validation import validate_fmu
+
+        for name, fmu in [("plant", checked.plant), *((n, c.fmu) for n, c in checked.controllers.items())]:
+            for problem in validate_fmu(str(fmu.unzipdir)):
+                print(f"  warning: {name} ({fmu.path.name}): fmpy validate: {problem}")
     finally:
         cleanup(checked)
     return 0
