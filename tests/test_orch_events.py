@@ -114,3 +114,17 @@ def test_step_event(tmp_path: Path) -> None:
     assert summary["events"]["step"] == 1
     assert data["step_event_time"][-1] == pytest.approx(0.015, abs=1e-12)
     assert np.all(data["step_event_time"][data["time"] < 0.015 - 1e-12] == -1)
+
+
+def test_single_fmu_matches_fmpy_simulate(tmp_path: Path) -> None:
+    """The master on a plant alone agrees with FMPy's simulate_fmu, the single-FMU baseline."""
+    from fmpy import simulate_fmu
+
+    fmu = test_fmu("orch_bouncing_ball")
+    _, data = _run(tmp_path, fmu, {"h": 1.0, "e": 0.7}, 2.0)
+    baseline = simulate_fmu(str(fmu), stop_time=2.0, output_interval=H, relative_tolerance=1e-10,
+                            start_values={"h": 1.0, "e": 0.7}, output=["h", "v", "bounces"], record_events=False)
+    on_grid = np.abs(data["time"] / H - np.round(data["time"] / H)) < 1e-6
+    assert np.allclose(data["time"][on_grid], baseline["time"], atol=1e-12)
+    assert np.max(np.abs(data["h"][on_grid] - baseline["h"])) < 1e-6
+    assert np.array_equal(data["bounces"][on_grid], baseline["bounces"])
