@@ -449,7 +449,15 @@ def load(path: Path | str, sets: list[str] | None = None, controllers: list[str]
     data = read_yaml(path)
     swapped = apply_controller_swaps(data, controllers or [], cwd or Path.cwd())
     apply_sets(data, sets or [])
-    scenario = build(str(path), data, path.resolve().parent)
+    try:
+        scenario = build(str(path), data, path.resolve().parent)
+    except ScenarioError as exc:  # say so when the bad value came from the command line
+        origin = next((text for text in sets or [] if exc.key == text.partition("=")[0].strip()
+                       or exc.key.startswith(text.partition("=")[0].strip() + ".")
+                       or exc.key.startswith(text.partition("=")[0].strip() + "[")), None)
+        if origin is None:
+            raise
+        raise ScenarioError(f"{path} (--set {origin})", exc.key, exc.problem, exc.expected, exc.suggestion) from None
     scenario.swapped = swapped
     return scenario
 

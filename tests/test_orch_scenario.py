@@ -192,3 +192,11 @@ def test_swapped_controller_keeps_the_parameters_it_has(tmp_path: Path, fmus: di
                for w in summary["warnings"])
     result = read_csv(tmp_path / "out" / "result.csv")
     assert result["ctrl.u"][0] == pytest.approx(-2.5 * 1.0)  # K = 2.5 kept: u = -K*y with y = x0 = 1
+
+
+def test_bad_value_from_set_names_the_argument(tmp_path: Path, fmus: dict[str, Path]) -> None:
+    path = _write(tmp_path, _base(fmus))
+    error = _error(path, sets=["stop_time=-1"])
+    assert error.file == f"{path} (--set stop_time=-1)" and error.key == "stop_time"
+    error = _error(path, sets=["sensors.x=[{type: noise}]"])
+    assert error.file.endswith("(--set sensors.x=[{type: noise}])") and error.key == "sensors.x[0].std"
