@@ -27,6 +27,8 @@
 #include "fmu_glue.h"
 #include "model_io.h"
 
+#define JAC_MAX_AGE 20 /* communication steps a kept Jacobian may serve */
+
 typedef struct {
     SUNContext ctx;
     N_Vector y, abstol, tmp;
@@ -37,7 +39,7 @@ typedef struct {
     int index[NX];        /* full-state index of each integrated state */
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
-    int first_setup; /* the next Jacobian request is the first of this doStep */
+    long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
     unsigned long long signature; /* bit k: full state k is integrated */
 } CvodeWork;
 
@@ -74,12 +76,19 @@ static int jacobian(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user
     int col, row;
     (void)tmp2;
     (void)tmp3;
-    if (w->first_setup && m->cs_jac_n == w->n && m->cs_jac_signature == w->signature) {
-        w->first_setup = 0;
-        for (col = 0; col < w->n; col++) memcpy(SM_COLUMN_D(J, col), m->cs_jac + col * w->n, sizeof(double) * (size_t)w->n);
-        return 0;
+    {
+        /* reuse the kept Jacobian while Newton's method converges with it (CVODE also asks after error test
+           failures, which say nothing about the Jacobian), for at most JAC_MAX_AGE communication steps */
+        long ncf = 0;
+        CVodeGetNumNonlinSolvConvFails(w->mem, &ncf);
+        if (m->cs_jac_n == w->n && m->cs_jac_signature == w->signature && ncf == w->conv_fails_seen &&
+            m->cs_jac_age < JAC_MAX_AGE) {
+            for (col = 0; col < w->n; col++)
+                memcpy(SM_COLUMN_D(J, col), m->cs_jac + col * w->n, sizeof(double) * (size_t)w->n);
+            return 0;
+        }
+        w->conv_fails_seen = ncf;
     }
-    w->first_setup = 0;
     for (col = 0; col < w->n; col++) {
         double *jc = SM_COLUMN_D(J, col), keep = yv[col], inc;
         double *f1 = N_VGetArrayPointer(tmp1);
@@ -96,6 +105,7 @@ static int jacobian(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user
     }
     m->cs_jac_n = w->n;
     m->cs_jac_signature = w->signature;
+    m->cs_jac_age = 0;
     return 0;
 }
 
@@ -185,19 +195,29 @@ fail:
     return NULL;
 }
 
-/* Adds the energy powers integrated from t0 to t1 (inside CVODE's last step) to the full state. */
-static int integrate_energies(CvodeWork *w, double t0, double t1, double *energy) {
-    static const double node[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-    static const double weight[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-    double half = 0.5 * (t1 - t0), mid = 0.5 * (t0 + t1), dx[NX];
-    int g, e;
+/* Powers of the energy accumulators at the integrated state y. */
+static int energy_powers(CvodeWork *w, double t, const double *y, double power[NE]) {
+    double dx[NX];
+    int e;
+    expand(w, y);
+    if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return -1;
+    for (e = 0; e < NE; e++) power[e] = dx[X_E + e];
+    return 0;
+}
+
+/* Adds the energy powers integrated from t0 to t1 (inside CVODE's last step) to energy: Simpson's rule on
+   CVODE's dense output; p0 holds the power at t0 on entry and the power at t1 on return. */
+static int integrate_energies(CvodeWork *w, double t0, double t1, double p0[NE], double *energy) {
+    double pm[NE], p1[NE];
+    int e;
     if (!(t1 > t0)) return 0;
-    for (g = 0; g < 3; g++) {
-        double t = mid + half * node[g];
-        if (CVodeGetDky(w->mem, t, 0, w->tmp) != CV_SUCCESS) return -1;
-        expand(w, N_VGetArrayPointer(w->tmp));
-        if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return -1;
-        for (e = 0; e < NE; e++) energy[e] += half * weight[g] * dx[X_E + e];
+    if (CVodeGetDky(w->mem, 0.5 * (t0 + t1), 0, w->tmp) != CV_SUCCESS) return -1;
+    if (energy_powers(w, 0.5 * (t0 + t1), N_VGetArrayPointer(w->tmp), pm) != 0) return -1;
+    if (CVodeGetDky(w->mem, t1, 0, w->tmp) != CV_SUCCESS) return -1;
+    if (energy_powers(w, t1, N_VGetArrayPointer(w->tmp), p1) != 0) return -1;
+    for (e = 0; e < NE; e++) {
+        energy[e] += (t1 - t0) / 6.0 * (p0[e] + 4.0 * pm[e] + p1[e]);
+        p0[e] = p1[e];
     }
     return 0;
 }
@@ -215,17 +235,20 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
         N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
-    w->first_setup = 1;
+    w->conv_fails_seen = 0;
     CVodeSVtolerances(w->mem, r[VR_cs_rel_tol], w->abstol);
     CVodeSetMaxNumSteps(w->mem, 100000);
     CVodeSetMaxStep(w->mem, r[VR_cs_max_step] > 0 ? r[VR_cs_max_step] : 0.0);
     CVodeSetInitStep(w->mem, first_step);
+    /* the step size grows fast after each restart: refactor the Newton matrix only when gamma changed by more
+       than a factor 3 (a slow Newton iteration makes CVODE refactor anyway) */
+    CVodeSetDeltaGammaMaxLSetup(w->mem, 2.0);
     return fmi2OK;
 }
 
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     CvodeWork *w = NULL;
-    double *y, tret = t, tprev = t, tend = t + h, energy[NE], dx[NX], x[NX];
+    double *y, tret = t, tprev = t, tend = t + h, energy[NE], power[NE], dx[NX], x[NX];
     int k, flag, terminate = 0, restarts = 0;
     fmi2Status status;
     PlantOutputs o;
@@ -236,12 +259,14 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     if (status != fmi2OK) return status;
     CVodeSetStopTime(w->mem, tend);
     y = N_VGetArrayPointer(w->y);
+    if (energy_powers(w, t, y, power) != 0)
+        return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
     while (tret < tend) {
         flag = CVode(w->mem, tend, w->y, &tret, CV_ONE_STEP);
         if (flag < 0)
             return fmu_error(inst, "fmi2DoStep: CVODE failed with flag %d at t = %.9g (step from %.9g, size %g)", flag,
                              tret, t, h);
-        if (integrate_energies(w, tprev, tret, energy) != 0)
+        if (integrate_energies(w, tprev, tret, power, energy) != 0)
             return fmu_error(inst, "fmi2DoStep: energy quadrature failed at t = %.9g", tret);
         tprev = tret;
         if (flag == CV_ROOT_RETURN) {
@@ -283,6 +308,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         /* the step CVODE would take next (the last one may be cut short by the stop time) */
         CVodeGetCurrentStep(w->mem, &hnext);
         inst->s.m.cs_last_step = hnext;
+        inst->s.m.cs_jac_age++;
         if (inst->logging_on) {
             CVodeGetNumSteps(w->mem, &nsteps);
             CVodeGetNumRhsEvals(w->mem, &nrhs);

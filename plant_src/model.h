@@ -16,6 +16,7 @@ typedef struct ModelState {
     double cs_last_step;   /* Co-Simulation: CVODE's last internal step, the next doStep's first */
     int cs_jac_n;          /* Co-Simulation: size of the Jacobian kept from the last doStep (0: none) */
     unsigned long long cs_jac_signature; /* which states it is for (bit k: state k) */
+    int cs_jac_age;        /* communication steps since it was computed */
     double cs_jac[NX * NX]; /* its entries, column-major: reused for the first Newton setup of a doStep */
 } ModelState;
 
