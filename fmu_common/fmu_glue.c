@@ -58,8 +58,9 @@ static void log_v(const FmuInstance *inst, fmi2Status status, const char *catego
                    : status == fmi2Fatal   ? "logStatusFatal"
                                            : "logAll";
     }
-    /* Errors always reach the host: a user must learn why a call failed even with logging off. */
-    if (status < fmi2Error) {
+    /* Failed calls (discard, error, fatal) always reach the host: a user must learn why a call failed
+     * even with logging off. */
+    if (status < fmi2Discard) {
         if (!inst->logging_on) return;
         if (!(inst->log_categories & (category_bit(category) | FMU_LOG_ALL))) return;
     }

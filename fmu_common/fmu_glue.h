@@ -58,7 +58,7 @@ typedef struct FmuInstance {
     void *workspace; /* model-owned memory that is not part of an FMU state (e.g. an integrator) */
 } FmuInstance;
 
-/* Log categories (fmi2SetDebugLogging); errors are always reported. */
+/* Log categories (fmi2SetDebugLogging); discards and errors are always reported. */
 enum { FMU_LOG_EVENTS = 1 << 0, FMU_LOG_WARNING = 1 << 1, FMU_LOG_DISCARD = 1 << 2,
        FMU_LOG_ERROR = 1 << 3, FMU_LOG_FATAL = 1 << 4, FMU_LOG_ALL = 1 << 5 };
 

@@ -16,7 +16,7 @@ C_TYPES = {"Real": ("REAL", "fmi2Real", "real"), "Integer": ("INTEGER", "fmi2Int
 LOG_CATEGORIES = {
     "logEvents": "Events: FSM transitions, contact changes, time events",
     "logStatusWarning": "Calls that returned fmi2Warning",
-    "logStatusDiscard": "Calls that returned fmi2Discard",
+    "logStatusDiscard": "Calls that returned fmi2Discard (always reported)",
     "logStatusError": "Calls that returned fmi2Error (always reported)",
     "logStatusFatal": "Calls that returned fmi2Fatal (always reported)",
     "logAll": "Everything",
@@ -167,7 +167,9 @@ def model_description(table: ModelTable, source_files: list[str]) -> str:
            f" description={quoteattr(table.description)} generationTool=\"fmu_common/build_fmu.py\""
            f' variableNamingConvention="structured" numberOfEventIndicators="{table.event_indicators}">']
     if table.model_exchange is not None:
-        out += [f'  <ModelExchange modelIdentifier="{table.identifier}" {common}>',
+        not_needed = "true" if table.model_exchange.get("completed_integrator_step_not_needed") else "false"
+        out += [f'  <ModelExchange modelIdentifier="{table.identifier}" {common}'
+                f' completedIntegratorStepNotNeeded="{not_needed}">',
                 f"    <SourceFiles>{files}\n    </SourceFiles>", "  </ModelExchange>"]
     if table.co_simulation is not None:
         variable_step = "false" if table.co_simulation.get("fixed_step") else "true"

@@ -147,6 +147,7 @@ def test_table_errors_name_the_file_and_the_problem(tmp_path: Path, text: str, e
 
 def test_model_exchange_states_and_events_through_fmpy(oscillator_fmu: Path) -> None:
     assert validate_fmu(str(oscillator_fmu)) == []
+    assert not read_model_description(str(oscillator_fmu)).modelExchange.needsCompletedIntegratorStep
     result = simulate_fmu(str(oscillator_fmu), stop_time=10.0, output_interval=0.01, relative_tolerance=1e-10,
                           start_values={"omega": 2.0})
     np.testing.assert_allclose(result["x"], np.cos(2.0 * result["time"]), atol=1e-6)

@@ -2,7 +2,7 @@ identifier: glue_oscillator
 description: >-
   Toolchain test FMU (Model Exchange): x'' = -omega^2 x, counting the zero crossings of x (state
   events) and switching a flag at a time event.
-model_exchange: {}
+model_exchange: {completed_integrator_step_not_needed: true}
 default_experiment: {start: 0, stop: 10, tolerance: 1.0e-10}
 event_indicators: 1
 variables:
