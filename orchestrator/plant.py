@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Discard, fmi2LastSuccessfulTime
 
 from orchestrator.fmu import FmuFile, LogBook, instantiate
 from orchestrator.intent import start_value
@@ -296,7 +297,15 @@ class CsPlant(_PlantBase):
             self.current_inputs.update(changed)
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
-        self.instance.doStep(currentCommunicationPoint=self.time, communicationStepSize=t_next - self.time)
+        try:
+            self.instance.doStep(currentCommunicationPoint=self.time, communicationStepSize=t_next - self.time)
+        except FMICallException as exc:
+            if exc.status != fmi2Discard:
+                raise
+            # A discarded step ends the run where the FMU stopped (for the plant: a fall with stop_on_fall).
+            stopped = self.instance.getRealStatus(fmi2LastSuccessfulTime)
+            self.time = stopped
+            raise PlantStop("terminated", f"the plant stopped its step at t = {stopped:.6g} s", stopped) from None
         self.time = t_next
         return []
 

@@ -124,3 +124,22 @@ def test_plant_falls(tmp_path: Path) -> None:
     summary = run_scenario(path, tmp_path / "out3", progress=False)
     assert summary["fall_time"] == pytest.approx(0.0623, abs=1e-12)  # timed at the event without event rows too
     assert 0.0623 not in read_csv(tmp_path / "out3" / "result.csv")["time"]
+
+
+def test_real_plant_fall_is_a_fall_in_both_interfaces(tmp_path: Path) -> None:
+    """Dropped without support the plant falls; ME terminates at the event, CS discards its step there."""
+    from conftest import product_fmu
+
+    times = {}
+    for interface in ("model_exchange", "co_simulation"):
+        data = {"plant": {"fmu": str(product_fmu("plant")), "interface": interface,
+                          "parameters": {"init.mode": 0, "init.q.trunk_y": 0.93, "human.support": 0,
+                                         "knee.device": 0}},
+                "step": 0.005, "stop_time": 3.0, "report": False}
+        path = tmp_path / f"{interface}.yaml"
+        path.write_text(yaml.safe_dump(data))
+        summary = run_scenario(path, tmp_path / interface, progress=False)
+        assert summary["status"] == "fell", summary["reason"]
+        times[interface] = summary["fall_time"]
+        assert read_csv(tmp_path / interface / "result.csv")["time"][-1] <= times[interface] + 1e-9
+    assert times["co_simulation"] == pytest.approx(times["model_exchange"], abs=0.01)
