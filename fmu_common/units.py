@@ -28,6 +28,7 @@ UNITS: dict[str, Unit] = {
     "m/s": Unit({"m": 1, "s": -1}),
     "m/s2": Unit({"m": 1, "s": -2}),
     "kg": Unit({"kg": 1}),
+    "kg/m": Unit({"kg": 1, "m": -1}),
     "kg.m2": Unit({"kg": 1, "m": 2}),
     "rad": Unit({"rad": 1}, {"deg": DEG}),
     "rad/s": Unit({"rad": 1, "s": -1}, {"deg/s": DEG, "rpm": RPM}),

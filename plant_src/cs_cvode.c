@@ -62,7 +62,7 @@ static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
     CvodeWork *w = (CvodeWork *)user_data;
     (void)t;
     expand(w, N_VGetArrayPointer(y));
-    plant_event_indicators_of_state(&w->inst->s.m.params, w->full, g);
+    plant_event_indicators_of_state(&w->inst->s.m.params, plant_human(w->inst), w->full, g);
     return 0;
 }
 
@@ -141,7 +141,7 @@ typedef char check_signature_bits[(NX <= 64) ? 1 : -1];
 static int select_states(const PlantParams *p, const double *x, int index[NX]) {
     double z[NZ];
     int n = 0, j, c;
-    plant_event_indicators_of_state(p, x, z);
+    plant_event_indicators_of_state(p, NULL, x, z);
     for (j = 0; j < NJ; j++)
         if (p->mode[j] != MODE_LOCKED) index[n++] = X_Q + j;
     for (j = 0; j < NJ; j++)
@@ -152,6 +152,8 @@ static int select_states(const PlantParams *p, const double *x, int index[NX]) {
         index[n++] = X_GEAR;
         index[n++] = X_ROTOR;
     }
+    if (p->human_enabled)
+        for (c = 0; c < NXH; c++) index[n++] = X_H + c;
     return n;
 }
 
@@ -248,34 +250,40 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
 
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     CvodeWork *w = NULL;
-    double *y, tret = t, tprev = t, tend = t + h, energy[NE], power[NE], dx[NX], x[NX];
+    double *y, tret = t, tprev = t, tend = t + h, stop, energy[NE], power[NE], dx[NX], x[NX];
     int k, flag, terminate = 0, restarts = 0;
     fmi2Status status;
     PlantOutputs o;
     plant_read_states(inst, x);
     for (k = 0; k < NE; k++) energy[k] = x[X_E + k];
+    /* inputs changed at t (walk, speed_cmd): the human controller's transitions come first */
+    if (plant_human_update(inst, x) < 0)
+        return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
     /* start with the step size the last step ended with (part of the FMU state, so deterministic) */
     status = restart(inst, &w, x, t, inst->s.m.cs_last_step > 0 && inst->s.m.cs_last_step < h ? inst->s.m.cs_last_step : 0.0);
     if (status != fmi2OK) return status;
-    CVodeSetStopTime(w->mem, tend);
+    stop = fmin(tend, inst->s.m.human_next_event);
+    CVodeSetStopTime(w->mem, stop);
     y = N_VGetArrayPointer(w->y);
     if (energy_powers(w, t, y, power) != 0)
         return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
     while (tret < tend) {
-        flag = CVode(w->mem, tend, w->y, &tret, CV_ONE_STEP);
+        flag = CVode(w->mem, stop, w->y, &tret, CV_ONE_STEP);
         if (flag < 0)
             return fmu_error(inst, "fmi2DoStep: CVODE failed with flag %d at t = %.9g (step from %.9g, size %g)", flag,
                              tret, t, h);
         if (integrate_energies(w, tprev, tret, power, energy) != 0)
             return fmu_error(inst, "fmi2DoStep: energy quadrature failed at t = %.9g", tret);
         tprev = tret;
-        if (flag == CV_ROOT_RETURN) {
+        if (flag == CV_ROOT_RETURN || (flag == CV_TSTOP_RETURN && tret < tend)) { /* state or time event */
             expand(w, y);
             for (k = 0; k < NE; k++) w->full[X_E + k] = energy[k];
             inst->s.time = tret;
             if (plant_evaluate_at(inst, tret, w->full, dx, &o) != 0)
                 return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", tret);
             plant_check_fall(inst, &o, &terminate);
+            if (!terminate && plant_human_update(inst, w->full) < 0)
+                return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", tret);
             if (terminate) {
                 plant_write_states(inst, w->full);
                 inst->s.outputs_stale = 1;
@@ -291,7 +299,8 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
                 memcpy(x, w->full, sizeof x);
                 status = restart(inst, &w, x, tret, 0.0);
                 if (status != fmi2OK) return status;
-                CVodeSetStopTime(w->mem, tend);
+                stop = fmin(tend, inst->s.m.human_next_event);
+                CVodeSetStopTime(w->mem, stop);
                 y = N_VGetArrayPointer(w->y);
             }
         }

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "fmu_glue.h"
+#include "human_walk.h"
 #include "model_io.h"
 
 /* the state layout of plant.h must be the table order of model.yaml */
@@ -40,6 +41,39 @@ static const fmi2ValueReference TANGENTIAL_VR[NC] = {
     VR_contact_heel_tangential_force, VR_contact_ball_tangential_force, VR_contact_ankle_tangential_force,
     VR_contact_knee_tangential_force, VR_contact_hip_tangential_force, VR_contact_trunk_top_tangential_force};
 static const char *const POINT_NAME[NC] = {"heel", "ball", "ankle", "knee", "hip", "top of the trunk"};
+
+static void read_human_params(const FmuInstance *inst, PlantParams *p) {
+    const fmi2Real *r = inst->s.r;
+    HumanParams *h = &p->human;
+    h->body_mass = p->total_mass;
+    h->trunk_mass = p->mass[B_TRUNK];
+    h->gravity = p->gravity;
+    h->leg_length = r[VR_human_leg_length];
+    h->min_state_time = r[VR_human_min_state_time];
+    h->attack_angle = r[VR_human_attack_angle];
+    h->slip_zeta = r[VR_human_slip_zeta];
+    h->slip_contact_fraction = r[VR_human_slip_contact_fraction];
+    h->stride_initial = r[VR_human_stride_initial];
+    h->k_thrust_initial = r[VR_human_thrust_gain_initial];
+    h->k_thrust_max = r[VR_human_thrust_gain_max];
+    h->lift_gain = r[VR_human_lift_gain];
+    h->lift_speed = r[VR_human_lift_speed];
+    h->stop_lift_speed = r[VR_human_lift_stop_speed];
+    h->stand_brake = r[VR_human_brake_damping];
+    h->hip_stiffness_walk = r[VR_human_hip_stiffness_walk];
+    h->hip_stiffness_stand = r[VR_human_hip_stiffness_stand];
+    h->hip_damping = r[VR_human_hip_damping];
+    h->trunk_lean_walk = r[VR_human_trunk_lean_walk];
+    h->trunk_stiffness_walk = r[VR_human_trunk_stiffness_walk];
+    h->trunk_stiffness_stand = r[VR_human_trunk_stiffness_stand];
+    h->trunk_damping_walk = r[VR_human_trunk_damping_walk];
+    h->trunk_damping_stand = r[VR_human_trunk_damping_stand];
+    h->reference_zeta = r[VR_human_reference_zeta];
+    h->reference_delay_fraction = r[VR_human_reference_delay_fraction];
+    h->reference_delay_stand = r[VR_human_reference_delay_stand];
+    h->foot_clearance = r[VR_human_foot_clearance];
+    h->trunk_inverse = p->mode[J_TRUNK_ROT] == MODE_INVERSE;
+}
 
 static void read_params(const FmuInstance *inst, PlantParams *p) {
     const fmi2Real *r = inst->s.r;
@@ -122,6 +156,7 @@ static void read_params(const FmuInstance *inst, PlantParams *p) {
     p->support_trunk_d = r[VR_human_support_trunk_damping];
     p->support_brake = r[VR_human_support_brake_damping];
     p->total_mass = p->mass[B_TRUNK] + p->mass[B_THIGH] + p->mass[B_CALF] + p->mass[B_FOOT];
+    read_human_params(inst, p);
 }
 
 void plant_read_inputs(const FmuInstance *inst, PlantInputs *u) {
@@ -137,6 +172,7 @@ void plant_read_inputs(const FmuInstance *inst, PlantInputs *u) {
         u->torque_ext[j] = r[TORQUE_EXT_VR[j]];
         u->qdd_ref[j] = r[QDD_REF_VR[j]];
     }
+    u->human = inst->s.m.params.human_enabled ? &inst->s.m.human : NULL;
 }
 
 void plant_read_states(const FmuInstance *inst, double x[NX]) {
@@ -182,6 +218,14 @@ static void write_outputs(FmuInstance *inst, const double dx[NX], const PlantOut
     r[VR_slip_force_x] = o->trunk_force[0];
     r[VR_slip_force_y] = o->trunk_force[1];
     inst->s.i[VR_human_state] = o->human_state;
+    r[VR_hip_ref_rough] = o->hip_ref_rough;
+    r[VR_slip_force] = o->slip_force;
+    r[VR_stride_length] = m->human.stride_length;
+    r[VR_stride_time] = m->human.stride_time;
+    r[VR_v_cyc] = m->human.cycle_speed;
+    r[VR_k_thrust] = m->human.k_thrust;
+    r[VR_cycle_time_estimate] = m->human.cycle_time_estimate;
+    r[VR_speed_target] = m->human.speed_target;
     for (k = 0; k < NJ; k++) r[TORQUE_VR[k]] = o->tau[k];
     for (k = 0; k < NC; k++) {
         r[NORMAL_VR[k]] = o->fn[k];
@@ -224,9 +268,10 @@ static fmi2Status check_params(const FmuInstance *inst, const PlantParams *p) {
     int j;
     for (j = 0; j < NJ; j++)
         if (p->mode[j] < 0 || p->mode[j] > 2) return fmu_error(inst, "joint mode %d of joint %d is not 0, 1 or 2", p->mode[j], j);
-    if (p->human_enabled)
-        return fmu_error(inst, "human.enabled = true: the human controller is not part of this plant version yet; "
-                               "use human.support (stand-in) instead");
+    if (p->human_enabled && (p->mode[J_TRUNK_X] != MODE_FORWARD || p->mode[J_TRUNK_Y] != MODE_FORWARD ||
+                             p->mode[J_HIP] != MODE_FORWARD))
+        return fmu_error(inst, "human.enabled = true needs forward trunk_x, trunk_y and hip joints (the human drives "
+                               "them with forces); set joint.*.mode = 0 or human.enabled = false");
     if (p->mode[J_KNEE] != MODE_FORWARD && p->mode[J_ANKLE] != MODE_FORWARD && p->mode[J_TRUNK_X] != MODE_FORWARD &&
         p->mode[J_TRUNK_Y] != MODE_FORWARD && p->mode[J_HIP] != MODE_FORWARD)
         fmu_log(inst, fmi2OK, "logAll", "no forward joint among trunk_x, trunk_y, hip, knee, ankle");
@@ -249,9 +294,26 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
         qd0[j] = inst->s.r[INIT_QD_VR[j]];
     }
     plant_read_inputs(inst, &u);
+    if (m->params.human_enabled) {
+        /* the standing solve sees the human standing, with zero references (x[X_H...] = 0) */
+        ResidualFoot nowhere = {0.0, 0.0};
+        double xh[NXH];
+        human_walk_start(&m->params.human, &m->human, inst->s.time, 0, u.speed_cmd, q0, &nowhere, xh);
+    }
+    m->human_next_event = HUGE_VAL;
     if (plant_initial_state(&m->params, &u, inst->s.i[VR_init_mode], inst->s.r[VR_init_speed], q0, qd0, x, msg,
                             (int)sizeof msg) != 0)
         return fmu_error(inst, "%s", msg);
+    if (m->params.human_enabled) {
+        int walking = inst->s.i[VR_init_mode] == 2;
+        ResidualFoot foot;
+        if (plant_rhs(&m->params, &u, inst->s.time, x, dx, &o) != 0)
+            return fmu_error(inst, "the right-hand side is not finite at the initial state");
+        foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
+        foot.heel_x = o.pt[C_HEEL][0];
+        human_walk_start(&m->params.human, &m->human, inst->s.time, walking,
+                         walking ? inst->s.r[VR_init_speed] : u.speed_cmd, x + X_Q, &foot, x + X_H);
+    }
     plant_write_states(inst, x);
     if (plant_rhs(&m->params, &u, inst->s.time, x, dx, &o) != 0)
         return fmu_error(inst, "the right-hand side is not finite at the initial state");
@@ -263,6 +325,33 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     inst->s.b[VR_fallen] = fmi2False;
     write_outputs(inst, dx, &o);
     return plant_check_fall(inst, &o, NULL);
+}
+
+const HumanWalkState *plant_human(const FmuInstance *inst) {
+    return inst->s.m.params.human_enabled ? &inst->s.m.human : NULL;
+}
+
+static void log_human(void *context, const char *message) {
+    fmu_log((const FmuInstance *)context, fmi2OK, "logEvents", "%s", message);
+}
+
+int plant_human_update(FmuInstance *inst, const double x[NX]) {
+    ModelState *m = &inst->s.m;
+    double dx[NX], next = HUGE_VAL;
+    PlantOutputs o;
+    ResidualFoot foot;
+    int transitions = 0;
+    m->human_next_event = HUGE_VAL;
+    if (!m->params.human_enabled) return 0;
+    if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0) return -1;
+    foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
+    foot.heel_x = o.pt[C_HEEL][0];
+    /* transitions change no continuous state, so the same kinematics serve every round */
+    while (transitions < 8 && human_walk_event(&m->params.human, &m->human, inst->s.time, inst->s.b[VR_walk] != fmi2False,
+                                               inst->s.r[VR_speed_cmd], o.q, o.qd, &foot, &next, log_human, inst))
+        transitions++;
+    m->human_next_event = next;
+    return transitions;
 }
 
 /* Sets `fallen` when a fall point is on or below the ground; asks to terminate if stop_on_fall. */
@@ -311,7 +400,7 @@ fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
         return fmi2OK;
     }
     plant_read_states(inst, x);
-    plant_event_indicators_of_state(&inst->s.m.params, x, zz);
+    plant_event_indicators_of_state(&inst->s.m.params, plant_human(inst), x, zz);
     for (k = 0; k < NZ; k++) z[k] = zz[k];
     return fmi2OK;
 }
@@ -324,11 +413,14 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
     if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0)
         return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
     plant_check_fall(inst, &o, &terminate);
-    info->newDiscreteStatesNeeded = fmi2False;
+    if (plant_human_update(inst, x) < 0)
+        return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
+    info->newDiscreteStatesNeeded = fmi2False; /* plant_human_update iterates to the end itself */
     info->terminateSimulation = terminate ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTimeDefined = inst->s.m.human_next_event < HUGE_VAL ? fmi2True : fmi2False;
+    info->nextEventTime = inst->s.m.human_next_event;
     return fmi2OK;
 }
 

@@ -18,6 +18,8 @@ typedef struct ModelState {
     unsigned long long cs_jac_signature; /* which states it is for (bit k: state k) */
     int cs_jac_age;        /* communication steps since it was computed */
     double cs_jac[NX * NX]; /* its entries, column-major: reused for the first Newton setup of a doStep */
+    HumanWalkState human;   /* the human controller's discrete state (human.enabled) */
+    double human_next_event; /* its next time event (s; huge: none) */
 } ModelState;
 
 #endif

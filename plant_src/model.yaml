@@ -10,7 +10,7 @@ default_experiment:
   stop: 5
   step: 0.005
   tolerance: 1.0e-06
-event_indicators: 10
+event_indicators: 14
 sources:
 - model.c
 - plant.c
@@ -18,6 +18,7 @@ sources:
 - ground.c
 - devices.c
 - human_standin.c
+- human_walk.c
 - init.c
 - cs_cvode.c
 cflags: []
@@ -102,7 +103,31 @@ variables:
   - {name: gear.power_smoothing, type: Real, causality: parameter, variability: fixed, start: 0.01, description: 'gear friction: smoothing of the forward/backward-driven switch', unit: W, min: 0}
   - {name: drive.series_stiffness, type: Real, causality: parameter, variability: fixed, start: 1000, description: 'powered knee: series spring between gear and joint', unit: N.m/rad, min: 0}
   - {name: drive.series_damping, type: Real, causality: parameter, variability: fixed, start: 30, description: 'powered knee: series damping between gear and joint', unit: N.m.s/rad, min: 0}
-  - {name: human.enabled, type: Boolean, causality: parameter, variability: fixed, start: false, description: 'human controller on (not yet available: the stand-in below is used)'}
+  - {name: human.enabled, type: Boolean, causality: parameter, variability: fixed, start: true, description: 'human controller of section 4 on (stand, start, walk, change speed, stop from walk and speed_cmd); false: the stand-in below'}
+  - {name: human.min_state_time, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: s, min: 0, description: 'minimum time in a state before touchdown, heel-strike and lift-off transitions (the t_0.2 of Fig. 3)'}
+  - {name: human.leg_length, type: Real, causality: parameter, variability: fixed, start: 0.92, unit: m, min: 0.1, description: 'l_leg: SLIP rest length l_p0'}
+  - {name: human.attack_angle, type: Real, causality: parameter, variability: fixed, start: 20.6 deg, unit: rad, min: 0, max: 1.5, description: 'SLIP angle of attack alpha_p: touchdown when trunk height < l_p0 cos(alpha_p)'}
+  - {name: human.slip.zeta, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: '1', min: 0, max: 0.99, description: SLIP damping ratio}
+  - {name: human.slip.contact_fraction, type: Real, causality: parameter, variability: fixed, start: 0.25, unit: '1', min: 0.01, description: 'estimated SLIP contact time over the estimated cycle time: [S] 1/4 (the default: it gives the paper''s gait); the paper''s text says 1/2, which compresses the SLIP by 10 cm and falls in the first step'}
+  - {name: human.stride_initial, type: Real, causality: parameter, variability: fixed, start: 1.33, unit: m, min: 0.1, description: 'initial stride-length estimate x_cyc'}
+  - {name: human.thrust.gain_initial, type: Real, causality: parameter, variability: fixed, start: 50, unit: kg/m, min: 0, description: 'initial K_thrust of F_thrust = K_thrust v_target^2'}
+  - {name: human.thrust.gain_max, type: Real, causality: parameter, variability: fixed, start: 1000, unit: kg/m, min: 0, description: 'upper bound of the K_thrust update (eq. 2)'}
+  - {name: human.lift.gain, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: s, min: 0, description: 'F_lift = gain k_p (lift_speed - v_target) cos(pi theta_p / (2 alpha_p))'}
+  - {name: human.lift.speed, type: Real, causality: parameter, variability: fixed, start: 1.1, unit: m/s, min: 0, description: 'target speed below which the lift force acts'}
+  - {name: human.lift.stop_speed, type: Real, causality: parameter, variability: fixed, start: 0.3, unit: m/s, min: 0, description: 'extra lift during the stop step, as an added speed deficit'}
+  - {name: human.brake_damping, type: Real, causality: parameter, variability: fixed, start: 50, unit: N.s/m, min: 0, description: 'F_x = -c qd1 while standing and during the stop step'}
+  - {name: human.hip.stiffness_walk, type: Real, causality: parameter, variability: fixed, start: 2000, unit: N.m/rad, min: 0, description: hip impedance stiffness P_h while walking}
+  - {name: human.hip.stiffness_stand, type: Real, causality: parameter, variability: fixed, start: 500, unit: N.m/rad, min: 0, description: hip impedance stiffness P_h while standing}
+  - {name: human.hip.damping, type: Real, causality: parameter, variability: fixed, start: 100, unit: N.m.s/rad, min: 0, description: hip impedance damping D_h}
+  - {name: human.trunk.lean_walk, type: Real, causality: parameter, variability: fixed, start: -4 deg, unit: rad, description: trunk angle reference while walking (forward lean)}
+  - {name: human.trunk.stiffness_walk, type: Real, causality: parameter, variability: fixed, start: 5000, unit: N.m/rad, min: 0, description: 'trunk impedance while walking, when joint.trunk_rot.mode = 0 ([S])'}
+  - {name: human.trunk.stiffness_stand, type: Real, causality: parameter, variability: fixed, start: 500, unit: N.m/rad, min: 0, description: 'trunk impedance while standing, when joint.trunk_rot.mode = 0 ([S])'}
+  - {name: human.trunk.damping_walk, type: Real, causality: parameter, variability: fixed, start: 500, unit: N.m.s/rad, min: 0, description: 'trunk impedance damping while walking ([S])'}
+  - {name: human.trunk.damping_stand, type: Real, causality: parameter, variability: fixed, start: 100, unit: N.m.s/rad, min: 0, description: 'trunk impedance damping while standing ([S])'}
+  - {name: human.reference.zeta, type: Real, causality: parameter, variability: fixed, start: 0.7071067811865476, unit: '1', min: 0.01, description: 'damping ratio of the smoothing filter (eq. 1)'}
+  - {name: human.reference.delay_fraction, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: '1', min: 1.0e-3, description: 'smoothing filter delay t_d over the estimated cycle time while walking'}
+  - {name: human.reference.delay_stand, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: s, min: 1.0e-3, description: 'smoothing filter delay t_d while standing'}
+  - {name: human.foot_clearance, type: Real, causality: parameter, variability: fixed, start: 0.002, unit: m, min: 0, description: 'height the residual foot must clear before its next heel strike counts'}
   - {name: human.support, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'stand-in support: 1 = half the weight up, trunk and hip held at zero, forward motion braked', min: 0, max: 1}
   - {name: human.support.hip_stiffness, type: Real, causality: parameter, variability: fixed, start: 500, description: stand-in hip impedance stiffness (standing P_h), unit: N.m/rad, min: 0}
   - {name: human.support.hip_damping, type: Real, causality: parameter, variability: fixed, start: 100, description: stand-in hip impedance damping D_h, unit: N.m.s/rad, min: 0}
@@ -204,6 +229,10 @@ variables:
   - {name: energy.electrical_positive, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of max(P_elec, 0)', nominal: 100}
   - {name: energy.electrical_negative, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of min(P_elec, 0) (regenerable)', nominal: 100}
   - {name: energy.joule, type: Real, causality: output, unit: J, description: 'accumulated energy powered knee: integral of I^2 R', nominal: 100}
+  - {name: human.trunk_ref, type: Real, causality: output, unit: rad, description: 'smooth trunk angle reference theta_tr (eq. 1 filter state)'}
+  - {name: human.trunk_ref_rate, type: Real, causality: output, unit: rad/s, description: 'its rate (filter state)'}
+  - {name: human.hip_ref, type: Real, causality: output, unit: rad, description: 'smooth absolute hip angle reference theta_hr = q3r + q4r (eq. 1 filter state)'}
+  - {name: human.hip_ref_rate, type: Real, causality: output, unit: rad/s, description: 'its rate (filter state)'}
   - {name: der(q.trunk_x), type: Real, causality: local, unit: m/s, derivative: q.trunk_x, description: derivative of q.trunk_x}
   - {name: der(q.trunk_y), type: Real, causality: local, unit: m/s, derivative: q.trunk_y, description: derivative of q.trunk_y}
   - {name: der(q.trunk_rot), type: Real, causality: local, unit: rad/s, derivative: q.trunk_rot, description: derivative of q.trunk_rot}
@@ -247,6 +276,10 @@ variables:
   - {name: der(energy.electrical_positive), type: Real, causality: local, unit: W, derivative: energy.electrical_positive, description: power of energy.electrical_positive}
   - {name: der(energy.electrical_negative), type: Real, causality: local, unit: W, derivative: energy.electrical_negative, description: power of energy.electrical_negative}
   - {name: der(energy.joule), type: Real, causality: local, unit: W, derivative: energy.joule, description: power of energy.joule}
+  - {name: der(human.trunk_ref), type: Real, causality: local, unit: rad/s, derivative: human.trunk_ref, description: derivative of human.trunk_ref}
+  - {name: der(human.trunk_ref_rate), type: Real, causality: local, unit: rad/s2, derivative: human.trunk_ref_rate, description: derivative of human.trunk_ref_rate}
+  - {name: der(human.hip_ref), type: Real, causality: local, unit: rad/s, derivative: human.hip_ref, description: derivative of human.hip_ref}
+  - {name: der(human.hip_ref_rate), type: Real, causality: local, unit: rad/s2, derivative: human.hip_ref_rate, description: derivative of human.hip_ref_rate}
   - {name: knee_angle, type: Real, causality: output, description: 'theta_k = -q.knee, flexion positive', unit: rad}
   - {name: knee_velocity, type: Real, causality: output, description: d(theta_k)/dt, unit: rad/s}
   - {name: ankle_angle, type: Real, causality: output, description: theta_a = -q.ankle, unit: rad}
@@ -273,7 +306,15 @@ variables:
   - {name: grf_y, type: Real, causality: output, description: 'ground reaction force on the foot (heel + ball), y', unit: N}
   - {name: slip_force_x, type: Real, causality: output, description: 'intact-leg (SLIP) force on the trunk, x (stand-in: support/brake force)', unit: N}
   - {name: slip_force_y, type: Real, causality: output, description: 'intact-leg (SLIP) force on the trunk, y (stand-in: support force)', unit: N}
-  - {name: human_state, type: Integer, causality: output, description: 'human controller state (0: stand-in, no human controller)', variability: discrete}
+  - {name: human_state, type: Integer, causality: output, description: 'human controller state: 0 Stand, else 100 + 10 r + i with residual r (1 ReStepStart, 2 ReStepCycle, 3 ReStepStop) and intact i (1 HeSwing, 2 HeStance, 4 DoSupport); 0 also for the stand-in', variability: discrete}
+  - {name: hip_ref_rough, type: Real, causality: output, unit: rad, description: 'rough absolute hip angle reference theta_hrr (the stitched templates of Fig. 4)'}
+  - {name: slip_force, type: Real, causality: output, unit: N, description: 'SLIP leg force F_p along the leg, positive when compressed (0 outside intact stance)'}
+  - {name: stride_length, type: Real, causality: output, variability: discrete, unit: m, description: 'length of the last residual stride (heel to heel)'}
+  - {name: stride_time, type: Real, causality: output, variability: discrete, unit: s, description: 'duration of the last residual stride'}
+  - {name: v_cyc, type: Real, causality: output, variability: discrete, unit: m/s, description: 'mean speed of the last stride, updated at each heel strike of either leg'}
+  - {name: k_thrust, type: Real, causality: output, variability: discrete, unit: kg/m, description: 'thrust gain K_thrust (updated at each residual heel strike, eq. 2)'}
+  - {name: cycle_time_estimate, type: Real, causality: output, variability: discrete, unit: s, description: 'estimated cycle time t_cyc = x_cyc / v_i of the current step'}
+  - {name: speed_target, type: Real, causality: output, variability: discrete, unit: m/s, description: 'v_target: mean intended speed at the last two residual heel strikes'}
   - {name: fallen, type: Boolean, causality: output, description: 'a fall point (ankle, knee, hip, top of trunk) touched the ground', variability: discrete}
   - {name: torque.trunk_x, type: Real, causality: output, description: 'generalized force at trunk_x: applied (forward) or computed (inverse, locked)', unit: N}
   - {name: torque.trunk_y, type: Real, causality: output, description: 'generalized force at trunk_y: applied (forward) or computed (inverse, locked)', unit: N}

@@ -11,5 +11,10 @@ int plant_evaluate_at(FmuInstance *inst, double t, const double x[NX], double dx
 fmi2Status plant_check_fall(FmuInstance *inst, const PlantOutputs *o, int *terminate);
 fmi2Status plant_update_outputs(FmuInstance *inst);
 void plant_cs_free(FmuInstance *inst);
+/* The human controller's transitions at the instance's time and state x, repeated until none applies;
+   updates inst->s.m.human_next_event. Returns the number of transitions, or -1 on error. */
+int plant_human_update(FmuInstance *inst, const double x[NX]);
+/* The human controller's discrete state, or NULL when human.enabled is false. */
+const HumanWalkState *plant_human(const FmuInstance *inst);
 
 #endif

@@ -10,6 +10,7 @@
 #include "devices.h"
 #include "ground.h"
 #include "human.h"
+#include "human_walk.h"
 #include "plant.h"
 
 void plant_contact_point(const PlantParams *p, int c, int *joint, double r[2]) {
@@ -62,7 +63,7 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
     Kinematics k;
     KneeDevice kd;
     HumanAction h;
-    double ankle_tau, ankle_diss, ankle_stored;
+    double ankle_tau, ankle_diss, ankle_stored, slip = 0.0;
 
     memset(fext, 0, sizeof fext);
     memset(pw, 0, sizeof pw);
@@ -110,8 +111,13 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         }
     }
 
-    /* human side */
-    human_standin(p, u, t, q, qd, &h);
+    /* human side: the human controller, or the stand-in */
+    if (u->human) {
+        human_walk_action(&p->human, u->human, t, q, qd, x + X_H, &h, dx + X_H, &slip);
+    } else {
+        human_standin(p, u, t, q, qd, &h);
+        for (i = 0; i < NXH; i++) dx[X_H + i] = 0.0;
+    }
     for (j = 0; j < NJ; j++) tau_human[j] = h.tau[j];
 
     /* devices */
@@ -217,6 +223,10 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         out->trunk_force[0] = h.trunk_force[0];
         out->trunk_force[1] = h.trunk_force[1];
         out->human_state = h.state;
+        out->slip_force = slip;
+        out->hip_ref_rough = u->human ? human_rough_hip(u->human, t) : 0.0;
+        out->hip_ref = u->human ? x[X_H + XH_HIP] : 0.0;
+        out->trunk_ref = u->human ? x[X_H + XH_TRUNK] : 0.0;
         out->hip[0] = k.org[J_HIP][0];
         out->hip[1] = k.org[J_HIP][1];
         plant_energy(&k, qd, p->gravity, &out->kinetic, &out->potential);
@@ -235,7 +245,9 @@ void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double 
     z[Z_STOP_FLX] = o->stop_pen_flx;
 }
 
-void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], double z[NZ]) {
+void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState *human, const double x[NX],
+                                     double z[NZ]) {
+    ResidualFoot foot = {0.0, 0.0};
     double q[NJ], qd[NJ], vorg[NJ][2], wf[NJ];
     Kinematics k;
     int j, c;
@@ -255,6 +267,7 @@ void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], d
         pos[0] = k.org[jb][0] + cs * r[0] - sn * r[1];
         pos[1] = k.org[jb][1] + sn * r[0] + cs * r[1];
         z[Z_CONTACT + c] = pos[1];
+        if (c == C_HEEL) foot.heel_x = pos[0];
         if (c < NC_FOOT) {
             double vx = vorg[jb][0] - wf[jb] * (pos[1] - k.org[jb][1]);
             double vy = vorg[jb][1] + wf[jb] * (pos[0] - k.org[jb][0]);
@@ -263,4 +276,10 @@ void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], d
     }
     z[Z_STOP_EXT] = q[J_KNEE] + p->stop_ext;
     z[Z_STOP_FLX] = -q[J_KNEE] - p->stop_flx;
+    if (human) {
+        foot.lowest_y = fmin(z[Z_CONTACT + C_HEEL], z[Z_CONTACT + C_BALL]);
+        human_walk_indicators(&p->human, human, q, qd, &foot, z + Z_HUMAN);
+    } else {
+        for (c = 0; c < NZH; c++) z[Z_HUMAN + c] = 1.0;
+    }
 }

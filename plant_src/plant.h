@@ -8,6 +8,8 @@
 #ifndef PLANT_H
 #define PLANT_H
 
+#include "human_types.h"
+
 /* Joints in chain order. */
 enum { J_TRUNK_X, J_TRUNK_Y, J_TRUNK_ROT, J_HIP, J_SOCKET_Y, J_SOCKET_ROT, J_KNEE, J_TUBE_Y, J_TUBE_ROT,
        J_ANKLE, NJ };
@@ -33,10 +35,12 @@ enum { E_GROUND_NORMAL, E_GROUND_TANGENTIAL, E_KNEE_DISS, E_ANKLE_DISS, E_SOCKET
 #define X_GEAR (X_U + NC)         /* powered knee: gear output angle, flexion positive (rad) */
 #define X_ROTOR (X_GEAR + 1)      /* powered knee: rotor speed, flexion positive (rad/s) */
 #define X_E (X_ROTOR + 1)         /* energy accumulators */
-#define NX (X_E + NE)
+#define X_H (X_E + NE)            /* human controller: smooth reference filters (human_types.h) */
+#define NX (X_H + NXH)
 
 /* Event indicators. */
-enum { Z_CONTACT = 0, Z_STICK = Z_CONTACT + NC, Z_STOP_EXT = Z_STICK + NC_FOOT, Z_STOP_FLX, NZ };
+enum { Z_CONTACT = 0, Z_STICK = Z_CONTACT + NC, Z_STOP_EXT = Z_STICK + NC_FOOT, Z_STOP_FLX, Z_HUMAN,
+       NZ = Z_HUMAN + NZH };
 
 typedef struct {
     /* multibody */
@@ -62,12 +66,14 @@ typedef struct {
     int human_enabled, human_support;
     double support_hip_k, support_hip_d, support_trunk_k, support_trunk_d, support_brake;
     double total_mass;
+    HumanParams human; /* the human controller (human.enabled) */
 } PlantParams;
 
 typedef struct {
     double knee_damping_cmd, knee_current_cmd, speed_cmd, force_x_ext, force_y_ext;
     int walk;
     double torque_ext[NJ], qdd_ref[NJ];
+    const HumanWalkState *human; /* the human controller's discrete state; NULL: the stand-in */
 } PlantInputs;
 
 /* Everything the right-hand side computes besides the derivatives (the FMU outputs). */
@@ -80,6 +86,7 @@ typedef struct {
     double motor_current, motor_velocity, electrical_power, rotor_power, motor_voltage;
     double grf[2], trunk_force[2], hip[2];
     int human_state;
+    double slip_force, hip_ref_rough, hip_ref, trunk_ref; /* human controller (0 for the stand-in) */
     double kinetic, potential, stored; /* energies (J); stored = ground_elastic + device springs */
     double ground_elastic;
     double power[NE];                  /* derivatives of the energy accumulators */
@@ -114,7 +121,8 @@ void plant_energy(const Kinematics *k, const double qd[NJ], double gravity, doub
 int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double x[NX], double dx[NX],
               PlantOutputs *out);
 /* Event indicators straight from a state (kinematics only, cheaper than the right-hand side). */
-void plant_event_indicators_of_state(const PlantParams *p, const double x[NX], double z[NZ]);
+void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState *human, const double x[NX],
+                                     double z[NZ]);
 /* Event indicators from the last right-hand side outputs. */
 void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double z[NZ]);
 

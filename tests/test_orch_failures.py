@@ -133,7 +133,7 @@ def test_real_plant_fall_is_a_fall_in_both_interfaces(tmp_path: Path) -> None:
     times = {}
     for interface in ("model_exchange", "co_simulation"):
         data = {"plant": {"fmu": str(product_fmu("plant")), "interface": interface,
-                          "parameters": {"init.mode": 0, "init.q.trunk_y": 0.93, "human.support": 0,
+                          "parameters": {"init.mode": 0, "init.q.trunk_y": 0.93, "human.enabled": False, "human.support": 0,
                                          "knee.device": 0}},
                 "step": 0.005, "stop_time": 3.0, "report": False}
         path = tmp_path / f"{interface}.yaml"

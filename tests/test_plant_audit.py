@@ -79,7 +79,7 @@ def test_model_exchange_fmu_state_round_trip() -> None:
 def test_a_fall_onto_the_fall_points_keeps_the_audit() -> None:
     """Without support the leg buckles and the body lands on its hip: the fall points' contact and
     friction work like the foot's and the energy books still balance."""
-    params = {"init.mode": 0, "init.q.trunk_y": 0.93, "human.support": 0, "knee.device": 0, "stop_on_fall": False,
+    params = {"init.mode": 0, "init.q.trunk_y": 0.93, "human.enabled": False, "human.support": 0, "knee.device": 0, "stop_on_fall": False,
               "cs.rel_tol": 1e-8, "cs.abs_tol": 1e-9}
     names = ["energy.residual", "energy.ground_normal", "contact.hip.normal_force", "fallen", "energy.kinetic",
              "hip_y"]

@@ -10,7 +10,7 @@ import pytest
 from plant_helpers import cs_run, deg
 
 # the leg hangs 5 m up (no ground), every joint locked except the knee, which is prescribed (inverse)
-HANGING = {"init.mode": 0, "human.support": 0, "joint.trunk_x.mode": 2, "joint.trunk_y.mode": 1,
+HANGING = {"init.mode": 0, "human.enabled": False, "human.support": 0, "joint.trunk_x.mode": 2, "joint.trunk_y.mode": 1,
            "init.q.trunk_y": 5.0, "joint.trunk_rot.mode": 2, "joint.hip.mode": 2, "joint.ankle.mode": 2,
            "joint.knee.mode": 1}
 T_HALF, T_C, D, EXT, FLX = 100.0, 0.01, deg(2.0), deg(3.0), deg(115.0)

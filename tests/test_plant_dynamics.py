@@ -10,7 +10,7 @@ from plant_helpers import JOINTS, ChainOracle, MEPlant, cs_run
 
 N = len(JOINTS)
 # no ground contact (30 m up), no devices, no human: only the chain and the torque_ext inputs act
-FREE = {"init.mode": 0, "init.q.trunk_y": 30.0, "human.support": 0, "knee.device": 0,
+FREE = {"init.mode": 0, "init.q.trunk_y": 30.0, "human.enabled": False, "human.support": 0, "knee.device": 0,
         "knee.end_stop.torque_half": 0.0, "ankle.stiffness": 0.0, "ankle.damping": 0.0,
         "socket.stiffness": 0.0, "socket.damping": 0.0, "socket.rot_stiffness": 0.0, "socket.rot_damping": 0.0}
 ALL_FORWARD = {**FREE, "socket.enabled": True, **{f"joint.{j}.mode": 0 for j in JOINTS}}

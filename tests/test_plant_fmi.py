@@ -106,7 +106,7 @@ def test_co_simulation_fmu_state_round_trip_is_bit_identical() -> None:
 
 
 def test_a_fall_sets_fallen_and_terminates() -> None:
-    no_support = {"init.mode": 0, "init.q.trunk_y": 0.93, "human.support": 0, "knee.device": 0}
+    no_support = {"init.mode": 0, "init.q.trunk_y": 0.93, "human.enabled": False, "human.support": 0, "knee.device": 0}
     # ME: the host is asked to terminate at the fall event (FMPy stops without recording that event)
     me = simulate_fmu(str(plant_fmu()), fmi_type="ModelExchange", stop_time=5.0, output_interval=0.01,
                       start_values=no_support, output=["fallen", "hip_y"])
@@ -133,7 +133,7 @@ def test_bad_calls_are_errors_not_crashes() -> None:
         plant.fmu.freeInstance()
     with pytest.raises(FMICallException):  # out of its range 0..2
         MEPlant({"knee.device": 3})
-    with pytest.raises(FMICallException):
-        MEPlant({"human.enabled": True})
+    with pytest.raises(FMICallException):  # the human drives the trunk and hip: they must be forward joints
+        MEPlant({"human.enabled": True, "joint.hip.mode": 2})
     with pytest.raises(FMICallException):  # standing needs the foot on the ground: no equilibrium in the air
         MEPlant({"init.mode": 1, "joint.trunk_y.mode": 1, "init.q.trunk_y": 3.0})

@@ -9,7 +9,7 @@ from plant_helpers import BODIES, G, TOTAL_MASS, cs_run
 
 K_GROUND = 2e5
 RIGID = {"joint.trunk_rot.mode": 2, "joint.hip.mode": 2, "joint.knee.mode": 2, "joint.ankle.mode": 2,
-         "human.support": 0}
+         "human.enabled": False, "human.support": 0}
 
 
 def com_x_of_the_locked_body() -> float:
@@ -42,7 +42,7 @@ def test_static_sink_of_750_N_on_the_two_foot_points() -> None:
                                                                         "forward_trunk"])
 def test_standing_holds_still_for_10_s(variant: dict) -> None:
     names = ["hip_x", "hip_y", "heel_x", "heel_y", "ball_x", "ball_y", "knee_angle", "fallen"]
-    t, out, status = cs_run({"init.mode": 1, "human.support": 1, **variant}, 10.0, 0.01, names)
+    t, out, status = cs_run({"init.mode": 1, "human.enabled": False, "human.support": 1, **variant}, 10.0, 0.01, names)
     assert status == "ok" and t[-1] == pytest.approx(10.0)
     assert not out["fallen"].any()
     for name in names[:6]:

@@ -1,0 +1,49 @@
+/* Data of the human controller (human_walk.c): plain structs, part of PlantParams and of the FMU state. */
+#ifndef HUMAN_TYPES_H
+#define HUMAN_TYPES_H
+
+/* Continuous states: eq. 1 filters of the trunk angle theta_t and the absolute hip angle theta_h. */
+enum { XH_TRUNK, XH_TRUNK_RATE, XH_HIP, XH_HIP_RATE, NXH };
+/* Event indicators: intact touchdown, SLIP lift-off, residual foot clearance and strike. */
+enum { ZH_TOUCHDOWN, ZH_LIFTOFF, ZH_FOOT_CLEAR, ZH_FOOT_STRIKE, NZH };
+
+typedef struct {
+    double body_mass, trunk_mass, gravity, leg_length;
+    double min_state_time;        /* the t_0.2 guards of Fig. 3 (s) */
+    double attack_angle;          /* alpha_p: touchdown height y_p0 = l_p0 cos(alpha_p) */
+    double slip_zeta;             /* damping ratio of the SLIP */
+    double slip_contact_fraction; /* estimated contact time t_p = fraction * t_cyc */
+    double stride_initial;        /* initial stride-length estimate (m) */
+    double k_thrust_initial;      /* initial thrust gain (N s^2/m^2) */
+    double k_thrust_max;          /* bound of the thrust gain update (N s^2/m^2) */
+    double lift_gain, lift_speed; /* F_lift = gain k_p (lift_speed - v_target) cos(...) */
+    double stop_lift_speed;       /* extra lift during the stop step, as a speed deficit (m/s) */
+    double stand_brake;           /* F_x = -stand_brake qd1 when standing and stopping (N s/m) */
+    double hip_stiffness_walk, hip_stiffness_stand, hip_damping;
+    double trunk_lean_walk;       /* theta_t reference while walking (rad) */
+    double trunk_stiffness_walk, trunk_stiffness_stand, trunk_damping_walk, trunk_damping_stand;
+    double reference_zeta, reference_delay_fraction, reference_delay_stand;
+    double foot_clearance;        /* height the residual foot must clear before a new heel strike (m) */
+    int trunk_inverse;            /* trunk rotation joint follows its reference (inverse mode) */
+} HumanParams;
+
+typedef struct {
+    int top, residual, intact;
+    double top_entry, residual_entry, intact_entry; /* entry times (s) */
+    int hip_template;
+    double template_start;        /* time the current hip template started (s) */
+    double cycle_time_estimate;   /* t~_cyc (s) */
+    double stride_estimate;       /* x~_cyc (m) */
+    double speed_at_last_strike;  /* v_i at the previous residual heel strike */
+    double speed_target, speed_target_previous;
+    double k_thrust, accel_force; /* K_thrust and the accelerate/brake force of this step */
+    double k_slip, c_slip, x_foot_intact; /* SLIP stiffness, damping, floor coordinate x_p0 */
+    int foot_airborne;            /* the residual foot cleared the ground since its last strike */
+    int residual_strikes;
+    double last_strike_time, last_strike_x; /* residual heel strikes */
+    double stride_length, stride_time, cycle_speed;
+    int intact_touchdowns;
+    double last_touchdown_time, last_touchdown_x;
+} HumanWalkState;
+
+#endif
