@@ -1,0 +1,1 @@
+"""Benchmarks of the co-simulation master (``make bench`` -> bench/results.json); not tests."""
