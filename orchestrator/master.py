@@ -24,16 +24,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from orchestrator.errors import ScenarioError, UserError
+from orchestrator.fmi import Block, SlaveCalls, set_values
 from orchestrator.fmu import LogBook, instantiate
 from orchestrator.intent import Schedule, start_value
 from orchestrator.plant import CsPlant, Event, MePlant, PlantStop, make_plant
 from orchestrator.recorder import Recorder
 from orchestrator.sensors import SensorChain
-from orchestrator.values import Reader, set_values
 from orchestrator.wiring import PLANT, ControllerPlan, Link, Plan
 
 STATUS_LABELS = {1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
@@ -55,17 +56,26 @@ class _Controller:
         self.plan = plan
         self.logbook = LogBook(plan.name)
         self.instance: FMU2Slave = instantiate(plan.fmu, "co_simulation", plan.name, self.logbook)  # type: ignore
+        self.calls = SlaveCalls(self.instance)
         self.links_in = links_in
         outputs = [p.name for p in plan.fmu.ports.values() if p.causality == "output"
                    and p.type in ("Real", "Integer", "Boolean", "Enumeration")]
-        self.reader = Reader(plan.fmu.ports, outputs)
+        self.reader = Block(self.calls, plan.fmu.ports, outputs)
+        self.where_prefix = f"controller '{plan.name}' ({plan.fmu.path.name}) at t = "
+        # (input name, source instance or PLANT, source port, Real target?, gain, offset)
+        self.wires = [(link.target_port.name, link.source, link.source_port.name, link.target_port.type == "Real",
+                       link.gain, link.offset) for link in links_in]
         self.outputs: dict[str, Any] = {}
         self.applied: dict[str, Any] = {}  # the outputs the plant sees (after the actuation delay)
         self.delay: deque[dict[str, Any]] = deque()
         self.inputs: dict[str, Any] = {}
 
     def set_values(self, values: dict[str, Any]) -> None:
-        set_values(self.instance, self.plan.fmu.ports, values)
+        set_values(self.calls, self.plan.fmu.ports, values)
+
+    def read_outputs(self) -> None:
+        self.reader.read()
+        self.outputs.update(self.reader.as_dict())
 
 
 class Master:
@@ -82,9 +92,19 @@ class Master:
         self.chains: dict[str, SensorChain] = {}
         self.schedules: dict[str, Schedule] = {}
         self.plant_values: dict[str, Any] = {}
-        self.where = "initialization"
+        self._where: tuple[str, float | None, str] = ("initialization", None, "")
         self.plant_logbook: LogBook | None = None
         self.fall_time: float | None = None  # set at an event row when the plant falls there
+
+    @property
+    def where(self) -> str:
+        """What the master is doing (for error messages); formatted only when asked for."""
+        prefix, t, suffix = self._where
+        return prefix if t is None else f"{prefix}{t:.6g}{suffix}"
+
+    @where.setter
+    def where(self, text: str) -> None:
+        self._where = (text, None, "")
 
     # ---- set-up ------------------------------------------------------------------------------------------
     def _build(self) -> None:
@@ -103,21 +123,60 @@ class Master:
         if "fallen" in plan.plant.ports and plan.plant.ports["fallen"].causality == "output":
             plant_names.add("fallen")
         plant_inputs = {n for n in plant_names if plan.plant.ports[n].causality == "input"}
-        self.plant_reader = Reader(plan.plant.ports, sorted(plant_names - plant_inputs))
         self.plant_logbook = LogBook("plant")
         for name, cplan in plan.controllers.items():
             self.controllers[name] = _Controller(cplan, [link for link in plan.links if link.target == name])
         self.plant = make_plant(plan.plant, self.scenario.plant_interface, self.plant_logbook)
+        self.plant_reader = Block(self.plant.calls, plan.plant.ports, sorted(plant_names - plant_inputs))
+        # plant values the loop itself needs (controller inputs, sensor chains, the fall flag) as a dict
+        needed = {link.source_port.name for link in plan.links if link.source == PLANT} | set(self.chains)
+        needed.add("fallen")
+        self._needed = [name for name in self.plant_reader.where if name in needed]
+        self._plant_links = [(link.target_port.name, link.source, link.source_port.name,
+                              link.target_port.type == "Real", link.gain, link.offset)
+                             for link in plan.links if link.target == PLANT]
+        self._columns()
+
+    def _columns(self) -> None:
+        """The row plan: where every recorded column comes from, resolved once."""
+        reader = self.plant_reader
+        self._row_buffer = np.full(len(self.plan.record) + 1, math.nan)
+        take: dict[str, tuple[list[int], list[int]]] = {"Real": ([], []), "Integer": ([], []), "Boolean": ([], [])}
+        self._row_sensed: list[tuple[int, SensorChain]] = []
+        self._row_outputs: list[tuple[int, dict[str, Any], str]] = []
+        self._row_other: list[tuple[int, str, str]] = []
+        self._row_inputs: list[tuple[int, str]] = []
+        for i, column in enumerate(self.plan.record, start=1):
+            if column.startswith("sensed."):
+                self._row_sensed.append((i, self.chains[column[7:]]))
+                continue
+            instance, dot, port = column.partition(".")
+            if dot and instance in self.controllers:
+                controller = self.controllers[instance]
+                if port in controller.reader.where:
+                    self._row_outputs.append((i, controller.outputs, port))
+                else:
+                    self._row_other.append((i, instance, port))
+            elif column in reader.where and reader.where[column][0] in take:
+                kind, index = reader.where[column]
+                take[kind][0].append(i)
+                take[kind][1].append(index)
+            elif column in reader.where:  # a String: not recordable, kept as before
+                self._row_other.append((i, PLANT, column))
+            else:
+                self._row_inputs.append((i, column))
+        self._row_take = [(np.asarray(dst, dtype=np.intp), getattr(reader, buffer), np.asarray(src, dtype=np.intp))
+                          for (kind, (dst, src)), buffer in zip(take.items(), ("real", "integer", "boolean"))
+                          if dst]
 
     def _plant_inputs(self, t: float) -> dict[str, Any]:
         inputs: dict[str, Any] = {name: schedule(t) for name, schedule in self.schedules.items()}
-        for link in self.plan.links:
-            if link.target != PLANT:
-                continue
-            value = self.controllers[link.source].applied[link.source_port.name]
-            if link.target_port.type == "Real":
-                value = link.gain * float(value) + link.offset
-            inputs[link.target_port.name] = value
+        controllers = self.controllers
+        for target, source, port, real, gain, offset in self._plant_links:
+            value = controllers[source].applied[port]
+            if real:
+                value = gain * float(value) + offset
+            inputs[target] = value
         return inputs
 
     def _initialize(self) -> None:
@@ -129,7 +188,7 @@ class Master:
             controller.set_values(controller.plan.parameters)
             controller.instance.enterInitializationMode()
             controller.instance.exitInitializationMode()
-            controller.reader.read(controller.instance, controller.outputs)
+            controller.read_outputs()
             controller.applied = dict(controller.outputs)
             controller.delay = deque(dict(controller.outputs) for _ in range(controller.plan.actuation_delay))
         self.where = "plant initialization"
@@ -139,32 +198,36 @@ class Master:
 
     # ---- one communication point -----------------------------------------------------------------------------
     def _read_plant(self) -> None:
-        assert self.plant is not None
-        self.plant_reader.read(self.plant.instance, self.plant_values)
+        reader = self.plant_reader
+        reader.read()
+        values = self.plant_values
+        for name in self._needed:
+            values[name] = reader.value(name)
 
     def _sense(self, t: float) -> None:
+        values = self.plant_values
         for signal, chain in self.chains.items():
-            chain(t, float(self.plant_values[signal]))
+            chain(t, float(values[signal]))
 
     def _step_controllers(self, k: int, t: float) -> None:
-        for name, controller in self.controllers.items():
+        chains, plant_values, controllers = self.chains, self.plant_values, self.controllers
+        for controller in controllers.values():
             if k % controller.plan.ratio:
                 continue
             inputs: dict[str, Any] = {}
-            for link in controller.links_in:
-                if link.source == PLANT:
-                    name_ = link.source_port.name
-                    value = self.chains[name_].value if name_ in self.chains else self.plant_values[name_]
+            for target, source, port, real, gain, offset in controller.wires:
+                if source == PLANT:
+                    value = chains[port].value if port in chains else plant_values[port]
                 else:
-                    value = self.controllers[link.source].outputs[link.source_port.name]
-                if link.target_port.type == "Real":
-                    value = link.gain * float(value) + link.offset
-                inputs[link.target_port.name] = value
-            self.where = f"controller '{name}' ({controller.plan.fmu.path.name}) at t = {t:.6g} s"
+                    value = controllers[source].outputs[port]
+                if real:
+                    value = gain * float(value) + offset
+                inputs[target] = value
+            self._where = (controller.where_prefix, t, " s")
             controller.set_values(inputs)
             controller.inputs = inputs
-            controller.instance.doStep(currentCommunicationPoint=t, communicationStepSize=controller.plan.step)
-            controller.reader.read(controller.instance, controller.outputs)
+            controller.calls.do_step(t, controller.plan.step)
+            controller.read_outputs()
             if controller.plan.actuation_delay:
                 controller.delay.append(dict(controller.outputs))
                 controller.applied = controller.delay.popleft()
@@ -172,22 +235,23 @@ class Master:
                 controller.applied = dict(controller.outputs)
 
     def _row(self, t: float) -> None:
+        """The row of t: plant values read last, sensed values, controller outputs, the plant's held inputs."""
         assert self.plant is not None
-        values: list[Any] = []
+        row = self._row_buffer
+        row[0] = t
+        for dst, buffer, src in self._row_take:
+            row[dst] = buffer[src]
+        for i, chain in self._row_sensed:
+            row[i] = _number(chain.value)
+        for i, outputs, port in self._row_outputs:
+            row[i] = _number(outputs[port])
+        for i, instance, port in self._row_other:
+            row[i] = _number(self.plant_reader.value(port) if instance == PLANT else
+                             self._controller_value(instance, port))
         current = self.plant.current_inputs
-        for column in self.plan.record:
-            if column.startswith("sensed."):
-                values.append(self.chains[column[7:]].value)
-                continue
-            instance, dot, port = column.partition(".")
-            if dot and instance in self.controllers:
-                outputs = self.controllers[instance].outputs
-                values.append(outputs[port] if port in outputs else self._controller_value(instance, port))
-            elif column in self.plant_values:
-                values.append(self.plant_values[column])
-            else:
-                values.append(current.get(column, math.nan))
-        self.recorder.sample(t, [float(v) if not isinstance(v, str) else math.nan for v in values])
+        for i, name in self._row_inputs:
+            row[i] = _number(current.get(name, math.nan))
+        self.recorder.sample_row(row)
 
     def _controller_value(self, instance: str, port: str) -> Any:
         controller = self.controllers[instance]
@@ -220,7 +284,7 @@ class Master:
             assert self.plant is not None
             while True:
                 t = t0 + k * h
-                self.where = f"plant at t = {t:.6g} s"
+                self._where = ("plant at t = ", t, " s")
                 self._read_plant()
                 if self._fallen() and status != "fell":
                     status = "fell"
@@ -234,11 +298,11 @@ class Master:
                     break
                 self._sense(t)
                 self._step_controllers(k, t)
-                self.where = f"plant inputs at t = {t:.6g} s"
-                self.plant.set_inputs(self._plant_inputs(t))
-                self._read_plant()
+                self._where = ("plant inputs at t = ", t, " s")
+                if self.plant.set_inputs(self._plant_inputs(t)):  # unchanged inputs: the values read stand
+                    self._read_plant()
                 self._row(t)
-                self.where = f"plant integration from t = {t:.6g} s"
+                self._where = ("plant integration from t = ", t, " s")
                 self.plant.advance(t0 + (k + 1) * h, self._event_row)
                 k += 1
                 if self.progress is not None and k % 20 == 0:
@@ -303,7 +367,7 @@ class Master:
             if self.plant is None:
                 return
             self._safe_read()
-            if self.recorder.rows and self.recorder.rows[-1][0] >= t:
+            if self.recorder.rows and self.recorder.last_time >= t:
                 return
             self._row(t)
         except Exception:
@@ -326,3 +390,8 @@ class Master:
             if book is not None:
                 book.close()
         self.recorder.close()
+
+
+def _number(value: Any) -> float:
+    """A recorded cell: the value as a float (a String as NaN)."""
+    return math.nan if isinstance(value, str) else float(value)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from ctypes import POINTER, byref, c_double, c_int, c_void_p
+from ctypes import byref, c_int, c_void_p
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,9 +26,10 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Discard, fmi2LastSuccessfulTime
 
+from orchestrator.cvode import DirectCvode
+from orchestrator.fmi import Calls, ModelCalls, SlaveCalls, set_values
 from orchestrator.fmu import FmuFile, LogBook, instantiate
 from orchestrator.intent import start_value
-from orchestrator.values import set_values
 
 TIME_EPS = 1e-12
 MAX_EVENTS_PER_INTERVAL = 10000
@@ -61,7 +62,12 @@ class NoInput:
         return None
 
 
-def _make_solver(nx: int, nz: int, fmu: FMU2Model, start: float, max_step: float, rtol: float) -> Any:
+def _make_solver(nx: int, nz: int, calls: ModelCalls, start: float, max_step: float, rtol: float) -> Any:
+    """The master's CVODE: ``DirectCvode`` (callbacks calling the FMU directly) or, on the reference path
+    (``ORCHESTRATOR_FMI=fmpy``), FMPy's ``CVodeSolver`` with a stop time; both give the same results."""
+    if calls.raw:
+        return DirectCvode(nx, nz, calls, start, max_step, rtol, max_num_steps=100000)
+    fmu = calls.instance
     from fmpy.sundials import CVodeSolver
     from fmpy.sundials.cvode import CV_ROOT_RETURN, CV_NORMAL, CVode, CVodeGetRootInfo, sundials_cvode
     from fmpy.sundials.sundials_types import realtype
@@ -118,6 +124,7 @@ class _PlantBase:
     """Value access shared by both interfaces."""
 
     instance: FMU2Model | FMU2Slave
+    calls: Calls
 
     def __init__(self, fmu: FmuFile, logbook: LogBook) -> None:
         self.fmu = fmu
@@ -129,7 +136,7 @@ class _PlantBase:
                                                if p.causality == "input"}
 
     def set_values(self, values: dict[str, Any]) -> None:
-        set_values(self.instance, self.fmu.ports, values)
+        set_values(self.calls, self.fmu.ports, values)
 
     def reason(self, what: str, exc: BaseException) -> str:
         detail = self.logbook.last_problem()
@@ -142,6 +149,7 @@ class MePlant(_PlantBase):
     def __init__(self, fmu: FmuFile, logbook: LogBook, instance_name: str = "plant") -> None:
         super().__init__(fmu, logbook)
         self.instance = instantiate(fmu, "model_exchange", instance_name, logbook)
+        self.calls: ModelCalls = ModelCalls(self.instance)  # type: ignore[arg-type]
         description = fmu.description
         self.nx = description.numberOfContinuousStates
         self.nz = description.numberOfEventIndicators
@@ -165,12 +173,12 @@ class MePlant(_PlantBase):
         self.time = start
         self._event_iteration()
         fmu.enterContinuousTimeMode()
-        self.solver = _make_solver(self.nx, self.nz, fmu, start, max_step or math.inf, tolerance)
+        self.solver = _make_solver(self.nx, self.nz, self.calls, start, max_step or math.inf, tolerance)
         self.z_prev = self._indicators()
 
     def _indicators(self) -> np.ndarray:
         if self.nz:
-            self.instance.getEventIndicators(self._z.ctypes.data_as(POINTER(c_double)), self.nz)
+            self.calls.event_indicators(self._z)
         return self._z.copy()
 
     def _event_iteration(self) -> None:
@@ -196,12 +204,14 @@ class MePlant(_PlantBase):
         if on_event is not None:
             on_event(self.time)
 
-    def set_inputs(self, inputs: dict[str, Any]) -> None:
-        """Sets the inputs held over the next interval; restarts the integrator if any changed."""
-        changed = {name: value for name, value in inputs.items() if self.current_inputs.get(name) != value}
+    def set_inputs(self, inputs: dict[str, Any]) -> bool:
+        """Sets the inputs held over the next interval; restarts the integrator if any changed (returns whether
+        any did: otherwise no FMI call was made and the outputs are as they were)."""
+        current = self.current_inputs
+        changed = {name: value for name, value in inputs.items() if current.get(name) != value}
         if not changed:
-            return
-        self.current_inputs.update(changed)
+            return False
+        current.update(changed)
         if any(name in self._discrete_inputs for name in changed):
             self.instance.enterEventMode()
             self.set_values(changed)
@@ -213,15 +223,20 @@ class MePlant(_PlantBase):
             z_now = self._indicators()
             if np.any((z_now > 0) != (self.z_prev > 0)):
                 self._handle_event(["input"])
-                return
+                return True
+            self.solver.reset(self.time)  # reads states and nominals only: the indicators stay z_now
+            self.z_prev = z_now
+            return True
         self.solver.reset(self.time)
         self.z_prev = self._indicators()
+        return True
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
         """Integrates to exactly ``t_next``, handling every event on the way (and one that lands on t_next);
         ``on_event(t)`` is called after each event strictly inside the interval."""
         first = len(self.events)
         count = 0
+        calls = self.calls
         while True:
             if _close(self.time, t_next) or self.time > t_next:
                 break
@@ -238,13 +253,13 @@ class MePlant(_PlantBase):
             self.time = target if not root else t_reached
             if not root and time_event and _close(self.time, t_next):
                 self.time = t_next
-            self.instance.setTime(self.time)
+            calls.set_time(self.time)
             kinds: list[str] = []
             if root:
                 kinds.append("state")
                 time_event = time_event and _close(self.time, target)
             if self.needs_completed_step:
-                enter, terminate = self.instance.completedIntegratorStep()
+                enter, terminate = calls.completed_integrator_step()
                 if terminate:
                     raise PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s",
                                     self.time)
@@ -263,7 +278,7 @@ class MePlant(_PlantBase):
                     raise PlantStop("failed", f"more than {MAX_EVENTS_PER_INTERVAL} events before t = {t_next} s "
                                     f"(chattering at t = {self.time:.9g} s?)", self.time)
         self.time = t_next
-        self.instance.setTime(t_next)
+        calls.set_time(t_next)
         return self.events[first:]
 
     def terminate(self) -> None:
@@ -279,6 +294,7 @@ class CsPlant(_PlantBase):
     def __init__(self, fmu: FmuFile, logbook: LogBook, instance_name: str = "plant") -> None:
         super().__init__(fmu, logbook)
         self.instance = instantiate(fmu, "co_simulation", instance_name, logbook)
+        self.calls: SlaveCalls = SlaveCalls(self.instance)  # type: ignore[arg-type]
 
     def initialize(self, parameters: dict[str, Any], inputs: dict[str, Any], start: float, stop: float,
                    tolerance: float, max_step: float | None) -> None:
@@ -290,15 +306,16 @@ class CsPlant(_PlantBase):
         self.instance.exitInitializationMode()
         self.time = start
 
-    def set_inputs(self, inputs: dict[str, Any]) -> None:
+    def set_inputs(self, inputs: dict[str, Any]) -> bool:
         changed = {name: value for name, value in inputs.items() if self.current_inputs.get(name) != value}
         if changed:
             self.set_values(changed)
             self.current_inputs.update(changed)
+        return bool(changed)
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
         try:
-            self.instance.doStep(currentCommunicationPoint=self.time, communicationStepSize=t_next - self.time)
+            self.calls.do_step(self.time, t_next - self.time)
         except FMICallException as exc:
             if exc.status != fmi2Discard:
                 raise

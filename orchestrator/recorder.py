@@ -1,50 +1,198 @@
-"""result.csv, written row by row as the run goes (flushed, so a crash leaves everything up to it)."""
+"""result.csv, written as the run goes; the rows are also kept in memory for the metrics and the report.
+
+Rows are collected in numpy blocks and written a block at a time: when a block is full (``block_rows``) or
+``flush_seconds`` of wall time after the last write, and at the end (``close``, also after a failure), each
+write flushed, so a crash loses at most that last block's rows. Every value is written as Python's ``repr``
+of the float (the shortest text that reads back to the same double; ``nan``, ``inf``), lines end in CRLF, as
+``csv.writer`` writes them.
+
+Formatting floats is the costly part (about 0.5 us a value), so by default (``writer="process"``) a small
+helper process formats and writes the blocks while the run goes on (on another core); the parent keeps
+every row, waits for the helper at ``close`` and, should the helper have failed, writes the file itself.
+``writer="inline"`` formats in-process; ``writer="csv"`` (or ``ORCHESTRATOR_CSV=csv``) is the reference path:
+``csv.writer`` row by row, flushed after every row.
+"""
 
 from __future__ import annotations
 
 import csv
 import math
+import os
+import queue
+import subprocess
+import sys
+import threading
+import time as wallclock
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 
+# The helper: reads blocks (8-byte little-endian length + float64 values) from stdin, appends their lines.
+_HELPER = r"""
+import array, sys
+path, ncols = sys.argv[1], int(sys.argv[2])
+source = sys.stdin.buffer
+with open(path, "a", newline="") as out:
+    while True:
+        head = source.read(8)
+        if len(head) < 8:
+            break
+        data = source.read(int.from_bytes(head, "little"))
+        values = array.array("d")
+        values.frombytes(data)
+        v = values.tolist()
+        out.write("".join(",".join(map(repr, v[i:i + ncols])) + "\r\n" for i in range(0, len(v), ncols)))
+        out.flush()
+"""
+
+
+def format_rows(block: np.ndarray) -> str:
+    """The CSV lines of a block of rows (repr of every float, CRLF)."""
+    return "".join(",".join(map(repr, row)) + "\r\n" for row in block.tolist())
+
+
+def _legacy_cell(v: Any) -> Any:
+    return repr(float(v)) if isinstance(v, float) and math.isfinite(v) else v
+
 
 class Recorder:
-    """Writes time + the recorded columns; keeps the rows in memory for metrics and the report."""
+    """Writes time + the recorded columns; keeps the rows for metrics and the report (``arrays``)."""
 
-    def __init__(self, path: Path | None, names: list[str], flush_every: int = 1) -> None:
+    def __init__(self, path: Path | None, names: list[str], block_rows: int = 256, flush_seconds: float = 0.5,
+                 writer: str | None = None) -> None:
         self.names = names
-        self.rows: list[list[float]] = []
-        self.flush_every = flush_every
+        self.path = path
+        self.width = len(names) + 1
+        self.block_rows = max(1, block_rows)
+        self.flush_seconds = flush_seconds
+        self.writer = writer or os.environ.get("ORCHESTRATOR_CSV", "process")
+        self._blocks: list[np.ndarray] = []  # written blocks
+        self._block = np.empty((self.block_rows, self.width), dtype=np.float64)
+        self._n = 0  # rows in the current block
+        self._last_write = wallclock.perf_counter()
         self._handle: IO[str] | None = None
-        self._writer = None
-        if path is not None:
-            self._handle = path.open("w", newline="")
-            self._writer = csv.writer(self._handle)
-            self._writer.writerow(["time", *names])
+        self._csv: Any = None
+        self._helper: subprocess.Popen[bytes] | None = None
+        self._queue: queue.SimpleQueue[bytes | None] | None = None
+        self._thread: threading.Thread | None = None
+        self._helper_failed = False
+        self.last_time = -math.inf
+        if path is None:
+            return
+        with path.open("w", newline="") as handle:
+            csv.writer(handle).writerow(["time", *names])
+        if self.writer == "csv":
+            self._handle = path.open("a", newline="")
+            self._csv = csv.writer(self._handle)
+        elif self.writer == "process":
+            self._start_helper(path)
+        else:
+            self._handle = path.open("a", newline="")
+
+    # ---- the helper process ----------------------------------------------------------------------------------
+    def _start_helper(self, path: Path) -> None:
+        try:
+            self._helper = subprocess.Popen([sys.executable, "-I", "-S", "-c", _HELPER, str(path), str(self.width)],
+                                            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
+        except OSError:
+            self.writer = "inline"
+            self._handle = path.open("a", newline="")
+            return
+        self._queue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._feed, name="result.csv writer", daemon=True)
+        self._thread.start()
+
+    def _feed(self) -> None:
+        assert self._queue is not None and self._helper is not None and self._helper.stdin is not None
+        pipe = self._helper.stdin
+        while True:
+            item = self._queue.get()
+            if item is None:
+                break
+            if self._helper_failed:
+                continue
+            try:
+                pipe.write(len(item).to_bytes(8, "little"))
+                pipe.write(item)
+                pipe.flush()
+            except OSError:
+                self._helper_failed = True
+        try:
+            pipe.close()
+        except OSError:
+            self._helper_failed = True
+
+    # ---- rows ----------------------------------------------------------------------------------------------
+    def sample(self, time: float, values: list[float]) -> None:
+        """One row: time and the values in column order."""
+        if self._csv is not None:
+            self._csv.writerow([_legacy_cell(v) for v in [time, *values]])
+            self._handle.flush()  # type: ignore[union-attr]
+        row = self._block[self._n]
+        row[0] = time
+        row[1:] = values
+        self._advance(time)
+
+    def sample_row(self, row: np.ndarray) -> None:
+        """One row as an array: time first, then the columns."""
+        if self._csv is not None:
+            self.sample(float(row[0]), row[1:].tolist())
+            return
+        self._block[self._n] = row
+        self._advance(float(row[0]))
+
+    def _advance(self, time: float) -> None:
+        self.last_time = time
+        self._n += 1
+        if self._n == self.block_rows or wallclock.perf_counter() - self._last_write > self.flush_seconds:
+            self._write_block()
+
+    def _write_block(self) -> None:
+        if self._n == 0:
+            return
+        block = self._block[:self._n].copy()
+        self._blocks.append(block)
+        self._n = 0
+        self._last_write = wallclock.perf_counter()
+        if self._queue is not None:
+            self._queue.put(block.tobytes())
+        elif self._handle is not None and self._csv is None:
+            self._handle.write(format_rows(block))
             self._handle.flush()
 
-    def sample(self, time: float, values: list[float]) -> None:
-        row = [time, *values]
-        self.rows.append(row)
-        if self._writer is not None:
-            self._writer.writerow([repr(float(v)) if isinstance(v, float) and math.isfinite(v) else v for v in row])
-            if len(self.rows) % self.flush_every == 0:
-                self._handle.flush()  # type: ignore[union-attr]
-
     def close(self) -> None:
+        self._write_block()
+        if self._queue is not None:
+            self._queue.put(None)
+            assert self._thread is not None and self._helper is not None
+            self._thread.join()
+            code = self._helper.wait()
+            self._queue = None
+            if code != 0 or self._helper_failed:  # write everything here instead
+                assert self.path is not None
+                with self.path.open("w", newline="") as handle:
+                    csv.writer(handle).writerow(["time", *self.names])
+                    for block in self._blocks:
+                        handle.write(format_rows(block))
         if self._handle is not None:
             self._handle.flush()
             self._handle.close()
             self._handle = None
 
+    @property
+    def rows(self) -> int:
+        return sum(len(b) for b in self._blocks) + self._n
+
+    def data(self) -> np.ndarray:
+        """Every row so far as one (rows, 1 + columns) array."""
+        return np.concatenate([*self._blocks, self._block[:self._n]]) if self.rows else \
+            np.zeros((0, self.width))
+
     def arrays(self) -> dict[str, np.ndarray]:
         """Columns by name (plus 'time') as float arrays."""
-        if not self.rows:
-            return {name: np.zeros(0) for name in ["time", *self.names]}
-        data = np.asarray(self.rows, dtype=float)
-        return {name: data[:, i] for i, name in enumerate(["time", *self.names])}
+        data = self.data()
+        return {name: data[:, i].copy() for i, name in enumerate(["time", *self.names])}
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:

@@ -1,0 +1,223 @@
+"""Fast FMI 2.0 calls for the master's hot path.
+
+FMPy's wrappers (``getReal`` and friends) build ctypes arrays and Python lists on every call and go through a
+generic status check. Here the FMU's C functions are called directly through ctypes prototypes with plain
+pointer arguments, value-reference arrays built once and numpy buffers reused; every status above
+fmi2Warning raises FMPy's ``FMICallException`` exactly as FMPy's wrappers do, so errors look the same.
+
+``ORCHESTRATOR_FMI=fmpy`` in the environment (or ``raw=False``) routes every call through FMPy's wrappers
+instead: the same values through a different code path, which the tests compare against. An instance with
+an ``fmiCallLogger`` always uses FMPy's wrappers (so that every call is logged).
+"""
+
+from __future__ import annotations
+
+import os
+from ctypes import CFUNCTYPE, addressof, c_double, c_int, c_size_t, c_uint, c_void_p, cast
+from typing import Any, TypeAlias
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+from orchestrator.fmu import Port
+
+Instance: TypeAlias = FMU2Model | FMU2Slave
+FMI2_WARNING = 1
+KINDS = ("Real", "Integer", "Boolean", "String")
+
+_GET_SET = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)  # fmi2Get/SetReal, ..., vectors of states
+_GET_SET_VEC = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t)  # fmi2SetContinuousStates(c, x, nx) and the like
+_SET_TIME = CFUNCTYPE(c_int, c_void_p, c_double)
+_DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+_COMPLETED = CFUNCTYPE(c_int, c_void_p, c_int, c_void_p, c_void_p)
+
+
+def raw_default() -> bool:
+    return os.environ.get("ORCHESTRATOR_FMI", "raw").strip().lower() != "fmpy"
+
+
+def kind_of(port: Port) -> str:
+    return "Integer" if port.type == "Enumeration" else port.type
+
+
+def check(function: str, status: int) -> None:
+    if status > FMI2_WARNING:
+        raise FMICallException(function=function, status=status)
+
+
+class Calls:
+    """Direct calls of one instance's FMI functions (``raw``), or FMPy's wrappers."""
+
+    def __init__(self, instance: Instance, raw: bool | None = None) -> None:
+        self.instance = instance
+        self.raw = (raw_default() if raw is None else raw) and getattr(instance, "fmiCallLogger", None) is None
+        self.component = instance.component
+        self.setters: dict[str, Any] = {}
+
+    def function(self, name: str, prototype: Any) -> Any:
+        """The C function ``name`` with a prototype of plain pointers (ints) and numbers."""
+        functions = self.instance._functions  # FMPy's loaded ctypes functions
+        return prototype(cast(functions[name], c_void_p).value)
+
+
+class Block:
+    """A fixed set of variables of one instance read with one call per type into numpy buffers.
+
+    ``real``, ``integer``, ``boolean`` hold the values (float64, int32, int32: fmi2Boolean is a C int);
+    ``where[name] = (kind, index)``; ``value(name)`` gives the Python value FMPy's wrappers would give
+    (float, int, int for Boolean, str)."""
+
+    def __init__(self, calls: Calls, ports: dict[str, Port], names: list[str]) -> None:
+        self.calls = calls
+        self.names: dict[str, list[str]] = {kind: [] for kind in KINDS}
+        for name in dict.fromkeys(names):
+            self.names[kind_of(ports[name])].append(name)
+        self.refs = {kind: [ports[n].value_reference for n in self.names[kind]] for kind in KINDS}
+        self.where: dict[str, tuple[str, int]] = {n: (kind, i) for kind in KINDS for i, n in enumerate(self.names[kind])}
+        self.real = np.zeros(len(self.names["Real"]), dtype=np.float64)
+        self.integer = np.zeros(len(self.names["Integer"]), dtype=np.int32)
+        self.boolean = np.zeros(len(self.names["Boolean"]), dtype=np.int32)
+        self.string: list[str] = [""] * len(self.names["String"])
+        self._vr = {kind: np.asarray(self.refs[kind], dtype=np.uint32) for kind in ("Real", "Integer", "Boolean")}
+        self._jobs: list[tuple[str, Any, int, int, int]] = []
+        if calls.raw:
+            for kind, buffer in (("Real", self.real), ("Integer", self.integer), ("Boolean", self.boolean)):
+                if len(buffer):
+                    name = f"fmi2Get{kind}"
+                    self._jobs.append((name, calls.function(name, _GET_SET), self._vr[kind].ctypes.data, len(buffer),
+                                       buffer.ctypes.data))
+
+    def read(self) -> None:
+        calls = self.calls
+        if calls.raw:
+            component = calls.component
+            for name, function, refs, n, values in self._jobs:
+                status = function(component, refs, n, values)
+                if status > FMI2_WARNING:
+                    raise FMICallException(function=name, status=status)
+        else:
+            instance = calls.instance
+            if len(self.real):
+                self.real[:] = instance.getReal(self.refs["Real"])
+            if len(self.integer):
+                self.integer[:] = instance.getInteger(self.refs["Integer"])
+            if len(self.boolean):
+                self.boolean[:] = instance.getBoolean(self.refs["Boolean"])
+        if self.string:
+            self.string[:] = calls.instance.getString(self.refs["String"])
+
+    def value(self, name: str) -> Any:
+        kind, i = self.where[name]
+        if kind == "Real":
+            return float(self.real[i])
+        if kind == "Integer":
+            return int(self.integer[i])
+        if kind == "Boolean":
+            return int(self.boolean[i])
+        return self.string[i]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {name: self.value(name) for name in self.where}
+
+
+def set_values(calls: Calls, ports: dict[str, Port], values: dict[str, Any]) -> None:
+    """Sets variables by name (Real as float, Integer rounded, Boolean, String), one call per type."""
+    groups: dict[str, tuple[list[int], list[Any]]] = {}
+    for name, value in values.items():
+        port = ports[name]
+        refs, vals = groups.setdefault(kind_of(port), ([], []))
+        refs.append(port.value_reference)
+        vals.append(value)
+    instance = calls.instance
+    for kind, (refs, vals) in groups.items():
+        if kind == "Real":
+            converted: list[Any] = [float(v) for v in vals]
+        elif kind == "Integer":
+            converted = [int(round(float(v))) for v in vals]
+        elif kind == "Boolean":
+            converted = [bool(v) for v in vals]
+        else:
+            instance.setString(refs, [str(v) for v in vals])
+            continue
+        if calls.raw:
+            _raw_set(calls, kind, refs, converted)
+        elif kind == "Real":
+            instance.setReal(refs, converted)
+        elif kind == "Integer":
+            instance.setInteger(refs, converted)
+        else:
+            instance.setBoolean(refs, converted)
+
+
+def _raw_set(calls: Calls, kind: str, refs: list[int], values: list[Any]) -> None:
+    name = f"fmi2Set{kind}"
+    function = calls.setters.get(name)
+    if function is None:
+        function = calls.setters[name] = calls.function(name, _GET_SET)
+    n = len(refs)
+    vr = (c_uint * n)(*refs)
+    if kind == "Real":
+        buffer: Any = (c_double * n)(*values)
+    else:
+        buffer = (c_int * n)(*[int(v) for v in values])
+    check(name, function(calls.component, addressof(vr), n, addressof(buffer)))
+
+
+class ModelCalls(Calls):
+    """The Model-Exchange calls of the integration loop."""
+
+    def __init__(self, instance: FMU2Model, raw: bool | None = None) -> None:
+        super().__init__(instance, raw)
+        if self.raw:
+            self.set_time_fn = self.function("fmi2SetTime", _SET_TIME)
+            self.set_x_fn = self.function("fmi2SetContinuousStates", _GET_SET_VEC)
+            self.get_x_fn = self.function("fmi2GetContinuousStates", _GET_SET_VEC)
+            self.get_dx_fn = self.function("fmi2GetDerivatives", _GET_SET_VEC)
+            self.get_z_fn = self.function("fmi2GetEventIndicators", _GET_SET_VEC)
+            self.get_nominals_fn = self.function("fmi2GetNominalsOfContinuousStates", _GET_SET_VEC)
+            self.completed_fn = self.function("fmi2CompletedIntegratorStep", _COMPLETED)
+            self._enter = c_int(0)
+            self._terminate = c_int(0)
+            self._p_enter = addressof(self._enter)
+            self._p_terminate = addressof(self._terminate)
+
+    def set_time(self, time: float) -> None:
+        if self.raw:
+            check("fmi2SetTime", self.set_time_fn(self.component, time))
+        else:
+            self.instance.setTime(time)
+
+    def event_indicators(self, z: np.ndarray) -> None:
+        if self.raw:
+            check("fmi2GetEventIndicators", self.get_z_fn(self.component, z.ctypes.data, len(z)))
+        else:
+            from ctypes import POINTER
+
+            self.instance.getEventIndicators(z.ctypes.data_as(POINTER(c_double)), len(z))
+
+    def completed_integrator_step(self) -> tuple[bool, bool]:
+        if self.raw:
+            check("fmi2CompletedIntegratorStep",
+                  self.completed_fn(self.component, 1, self._p_enter, self._p_terminate))
+            return self._enter.value != 0, self._terminate.value != 0
+        enter, terminate = self.instance.completedIntegratorStep()
+        return bool(enter), bool(terminate)
+
+
+
+class SlaveCalls(Calls):
+    """The Co-Simulation doStep."""
+
+    def __init__(self, instance: FMU2Slave, raw: bool | None = None) -> None:
+        super().__init__(instance, raw)
+        if self.raw:
+            self.do_step_fn = self.function("fmi2DoStep", _DO_STEP)
+
+    def do_step(self, t: float, h: float) -> None:
+        if self.raw:
+            status = self.do_step_fn(self.component, t, h, 1)
+            if status > FMI2_WARNING:
+                raise FMICallException(function="fmi2DoStep", status=status)
+        else:
+            self.instance.doStep(currentCommunicationPoint=t, communicationStepSize=h)

@@ -1,0 +1,62 @@
+"""The master's fast paths give the same result.csv, byte for byte, as the reference paths.
+
+Fast: FMI calls straight into the FMUs' C functions (orchestrator.fmi, orchestrator.cvode), rows written in
+blocks by a helper process. Reference (ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its
+CVodeSolver, csv.writer row by row. Both runs happen here, on scenarios/stand.yaml as shipped and varied so
+that events, noise, filters and delays are on the path too.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from orchestrator.runner import run_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+STAND = ROOT / "scenarios" / "stand.yaml"
+# the thigh swung forward and the trunk dropped from 3 cm: contact state events under the controller
+SWING = ["plant.parameters.init.mode=0", "plant.parameters.init.q.hip=0.4", "plant.parameters.init.q.trunk_y=0.95"]
+SENSORS = ["sensors.tube_force=[{type: noise, std: 5.0}, {type: butterworth, cutoff_hz: 30}, {type: delay, samples: 2}]",
+           "sensors.tube_moment=[{type: lowpass, cutoff_hz: 20}, {type: sample_hold, period: 0.01}]"]
+CASES = {
+    "stand_me": [],
+    "stand_cs": ["plant.interface=co_simulation"],
+    "swing_me": [*SWING, *SENSORS, "stop_time=3.0"],
+    "swing_cs": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation"],
+}
+
+
+def _run(out: Path, sets: list[str]) -> dict:
+    return run_scenario(STAND, out, ["report=false", *sets], progress=False)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
+                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    sets = CASES[case]
+    fast = _run(tmp_path / "fast", sets)
+    monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
+    monkeypatch.setenv("ORCHESTRATOR_CSV", "csv")
+    reference = _run(tmp_path / "reference", sets)
+    assert fast["status"] == reference["status"] == "completed", (fast["reason"], reference["reason"])
+    assert fast["events"] == reference["events"]
+    if case.startswith("swing_me"):
+        assert fast["events"]["count"] > 0  # the events are on the compared path
+    fast_csv = (tmp_path / "fast" / "result.csv").read_bytes()
+    reference_csv = (tmp_path / "reference" / "result.csv").read_bytes()
+    assert fast_csv.count(b"\n") > fast["steps"]  # header + a row per communication point at least
+    assert fast_csv == reference_csv
+    for key in ("metrics", "end_time", "fall_time"):
+        assert json.dumps(fast[key], sort_keys=True) == json.dumps(reference[key], sort_keys=True)
+
+
+def test_inline_writer_matches_helper_process(built_fmus: Path, tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """The in-process block writer (the helper's fallback) writes the same file as the helper process."""
+    _run(tmp_path / "helper", ["stop_time=1.0"])
+    monkeypatch.setenv("ORCHESTRATOR_CSV", "inline")
+    _run(tmp_path / "inline", ["stop_time=1.0"])
+    assert (tmp_path / "helper" / "result.csv").read_bytes() == (tmp_path / "inline" / "result.csv").read_bytes()
