@@ -248,6 +248,17 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
     return fmi2OK;
 }
 
+/* An event or step end closer than this (relative) to the step's end is the step's end: CVODE cannot
+   restart for a vanishing interval. */
+#define END_MARGIN 1e-12
+
+/* Where the integration stops next: the human controller's next time event, or the end of the step. A time
+   event at (or within rounding of) the step's end is handled at the start of the next step. */
+static double stop_time(const FmuInstance *inst, double t, double tend) {
+    double next = inst->s.m.human_next_event, margin = 1e-9 * fmax(1.0, fabs(tend));
+    return next > t + margin && next < tend - margin ? next : tend;
+}
+
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     CvodeWork *w = NULL;
     double *y, tret = t, tprev = t, tend = t + h, stop, energy[NE], power[NE], dx[NX], x[NX];
@@ -262,12 +273,12 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     /* start with the step size the last step ended with (part of the FMU state, so deterministic) */
     status = restart(inst, &w, x, t, inst->s.m.cs_last_step > 0 && inst->s.m.cs_last_step < h ? inst->s.m.cs_last_step : 0.0);
     if (status != fmi2OK) return status;
-    stop = fmin(tend, inst->s.m.human_next_event);
+    stop = stop_time(inst, t, tend);
     CVodeSetStopTime(w->mem, stop);
     y = N_VGetArrayPointer(w->y);
     if (energy_powers(w, t, y, power) != 0)
         return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
-    while (tret < tend) {
+    while (tend - tret > END_MARGIN * fmax(1.0, fabs(tend))) {
         flag = CVode(w->mem, stop, w->y, &tret, CV_ONE_STEP);
         if (flag < 0)
             return fmu_error(inst, "fmi2DoStep: CVODE failed with flag %d at t = %.9g (step from %.9g, size %g)", flag,
@@ -275,7 +286,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         if (integrate_energies(w, tprev, tret, power, energy) != 0)
             return fmu_error(inst, "fmi2DoStep: energy quadrature failed at t = %.9g", tret);
         tprev = tret;
-        if (flag == CV_ROOT_RETURN || (flag == CV_TSTOP_RETURN && tret < tend)) { /* state or time event */
+        if (flag == CV_ROOT_RETURN || (flag == CV_TSTOP_RETURN && stop < tend)) { /* state or time event */
             expand(w, y);
             for (k = 0; k < NE; k++) w->full[X_E + k] = energy[k];
             inst->s.time = tret;
@@ -293,13 +304,13 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
                         "fmi2DoStep: the model fell at t = %.9g s (stop_on_fall): the step ends there", tret);
                 return fmi2Discard;
             }
-            if (tret < tend) {
+            if (tend - tret > END_MARGIN * fmax(1.0, fabs(tend))) {
                 if (++restarts > 10000)
                     return fmu_error(inst, "fmi2DoStep: more than 10000 events in one step (chattering at t = %.9g)", tret);
                 memcpy(x, w->full, sizeof x);
                 status = restart(inst, &w, x, tret, 0.0);
                 if (status != fmi2OK) return status;
-                stop = fmin(tend, inst->s.m.human_next_event);
+                stop = stop_time(inst, tret, tend);
                 CVodeSetStopTime(w->mem, stop);
                 y = N_VGetArrayPointer(w->y);
             }

@@ -16,6 +16,8 @@ typedef struct {
     double stride_initial;        /* initial stride-length estimate (m) */
     double k_thrust_initial;      /* initial thrust gain (N s^2/m^2) */
     double k_thrust_max;          /* bound of the thrust gain update (N s^2/m^2) */
+    double k_thrust_adaptation;   /* fraction of the eq. 2 update applied per stride (1: the paper) */
+    double stride_adaptation;     /* fraction of the new stride taken into the estimate (1: the paper) */
     double lift_gain, lift_speed; /* F_lift = gain k_p (lift_speed - v_target) cos(...) */
     double stop_lift_speed;       /* extra lift during the stop step, as a speed deficit (m/s) */
     double stand_brake;           /* F_x = -stand_brake qd1 when standing and stopping (N s/m) */
@@ -24,6 +26,7 @@ typedef struct {
     double trunk_stiffness_walk, trunk_stiffness_stand, trunk_damping_walk, trunk_damping_stand;
     double reference_zeta, reference_delay_fraction, reference_delay_stand;
     double foot_clearance;        /* height the residual foot must clear before a new heel strike (m) */
+    double strike_force;          /* residual ground force that makes a heel strike (N) */
     int trunk_inverse;            /* trunk rotation joint follows its reference (inverse mode) */
 } HumanParams;
 

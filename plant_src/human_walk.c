@@ -11,7 +11,6 @@
 static const double PI = 3.14159265358979323846;
 static const double DEG = 3.14159265358979323846 / 180.0;
 static const double NO_EVENT = 1e300;
-static const double STRIKE_HEIGHT = 1e-6; /* a foot this close to the ground at an event has struck */
 
 /* Rough hip templates, theta_h in degrees over time normalized by t~_cyc (Fig. 4). */
 typedef struct {
@@ -189,7 +188,7 @@ void human_walk_indicators(const HumanParams *hp, const HumanWalkState *s, const
         z[ZH_LIFTOFF] = 1.0;
     }
     z[ZH_FOOT_CLEAR] = foot->lowest_y - hp->foot_clearance;
-    z[ZH_FOOT_STRIKE] = foot->lowest_y;
+    z[ZH_FOOT_STRIKE] = foot->normal_force - hp->strike_force;
 }
 
 static void report(void (*log)(void *, const char *), void *context, double t, const char *what,
@@ -214,14 +213,14 @@ static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, doubl
         s->speed_target = v_target;
         if (v_target > 0.05) {
             delta_energy = 0.5 * hp->body_mass * (v_target * v_target - v_x * v_x);
-            s->k_thrust += delta_energy / (0.5 * s->stride_estimate * v_target * v_target);
+            s->k_thrust += hp->k_thrust_adaptation * delta_energy / (0.5 * s->stride_estimate * v_target * v_target);
             if (s->k_thrust < 0.0) s->k_thrust = 0.0;
             if (s->k_thrust > hp->k_thrust_max) s->k_thrust = hp->k_thrust_max;
         }
         /* accelerate or brake when the target changes: the work of one intact stance */
         s->accel_force = 0.5 * hp->body_mass * (v_target * v_target - s->speed_target_previous * s->speed_target_previous) /
                          (0.5 * s->stride_estimate);
-        s->stride_estimate = stride;
+        s->stride_estimate += hp->stride_adaptation * (stride - s->stride_estimate);
     } else {
         s->accel_force = 0.0;
         if (s->speed_target <= 0.0) s->speed_target = s->speed_target_previous = speed;
@@ -262,7 +261,8 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
             changed = 1;
         }
     } else {
-        int strike = s->foot_airborne && foot->lowest_y < STRIKE_HEIGHT;
+        /* a heel strike loads the foot: a toe brushing the ground in swing is not one */
+        int strike = s->foot_airborne && foot->normal_force >= hp->strike_force;
         if (strike && t - s->residual_entry >= guard) {
             int previous = s->residual;
             residual_heel_strike(hp, s, t, speed, foot->heel_x);

@@ -56,6 +56,8 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->stride_initial = r[VR_human_stride_initial];
     h->k_thrust_initial = r[VR_human_thrust_gain_initial];
     h->k_thrust_max = r[VR_human_thrust_gain_max];
+    h->k_thrust_adaptation = r[VR_human_thrust_adaptation];
+    h->stride_adaptation = r[VR_human_stride_adaptation];
     h->lift_gain = r[VR_human_lift_gain];
     h->lift_speed = r[VR_human_lift_speed];
     h->stop_lift_speed = r[VR_human_lift_stop_speed];
@@ -72,6 +74,7 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->reference_delay_fraction = r[VR_human_reference_delay_fraction];
     h->reference_delay_stand = r[VR_human_reference_delay_stand];
     h->foot_clearance = r[VR_human_foot_clearance];
+    h->strike_force = r[VR_human_strike_force];
     h->trunk_inverse = p->mode[J_TRUNK_ROT] == MODE_INVERSE;
 }
 
@@ -296,7 +299,7 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     plant_read_inputs(inst, &u);
     if (m->params.human_enabled) {
         /* the standing solve sees the human standing, with zero references (x[X_H...] = 0) */
-        ResidualFoot nowhere = {0.0, 0.0};
+        ResidualFoot nowhere = {0.0, 0.0, 0.0};
         double xh[NXH];
         human_walk_start(&m->params.human, &m->human, inst->s.time, 0, u.speed_cmd, q0, &nowhere, xh);
     }
@@ -311,6 +314,7 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
             return fmu_error(inst, "the right-hand side is not finite at the initial state");
         foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
         foot.heel_x = o.pt[C_HEEL][0];
+        foot.normal_force = o.fn[C_HEEL] + o.fn[C_BALL];
         human_walk_start(&m->params.human, &m->human, inst->s.time, walking,
                          walking ? inst->s.r[VR_init_speed] : u.speed_cmd, x + X_Q, &foot, x + X_H);
     }
@@ -346,6 +350,7 @@ int plant_human_update(FmuInstance *inst, const double x[NX]) {
     if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0) return -1;
     foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
     foot.heel_x = o.pt[C_HEEL][0];
+    foot.normal_force = o.fn[C_HEEL] + o.fn[C_BALL];
     /* transitions change no continuous state, so the same kinematics serve every round */
     while (transitions < 8 && human_walk_event(&m->params.human, &m->human, inst->s.time, inst->s.b[VR_walk] != fmi2False,
                                                inst->s.r[VR_speed_cmd], o.q, o.qd, &foot, &next, log_human, inst))

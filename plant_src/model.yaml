@@ -111,6 +111,8 @@ variables:
   - {name: human.slip.contact_fraction, type: Real, causality: parameter, variability: fixed, start: 0.25, unit: '1', min: 0.01, description: 'estimated SLIP contact time over the estimated cycle time: [S] 1/4 (the default: it gives the paper''s gait); the paper''s text says 1/2, which compresses the SLIP by 10 cm and falls in the first step'}
   - {name: human.stride_initial, type: Real, causality: parameter, variability: fixed, start: 1.33, unit: m, min: 0.1, description: 'initial stride-length estimate x_cyc'}
   - {name: human.thrust.gain_initial, type: Real, causality: parameter, variability: fixed, start: 50, unit: kg/m, min: 0, description: 'initial K_thrust of F_thrust = K_thrust v_target^2'}
+  - {name: human.thrust.adaptation, type: Real, causality: parameter, variability: fixed, start: 1, unit: '1', min: 0, max: 1, description: 'fraction of the eq. 2 K_thrust update applied at each residual heel strike (1: the paper)'}
+  - {name: human.stride_adaptation, type: Real, causality: parameter, variability: fixed, start: 1, unit: '1', min: 0, max: 1, description: 'fraction of the last stride length taken into the estimate x_cyc (1: the paper, x_cyc = last stride)'}
   - {name: human.thrust.gain_max, type: Real, causality: parameter, variability: fixed, start: 1000, unit: kg/m, min: 0, description: 'upper bound of the K_thrust update (eq. 2)'}
   - {name: human.lift.gain, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: s, min: 0, description: 'F_lift = gain k_p (lift_speed - v_target) cos(pi theta_p / (2 alpha_p))'}
   - {name: human.lift.speed, type: Real, causality: parameter, variability: fixed, start: 1.1, unit: m/s, min: 0, description: 'target speed below which the lift force acts'}
@@ -127,7 +129,8 @@ variables:
   - {name: human.reference.zeta, type: Real, causality: parameter, variability: fixed, start: 0.7071067811865476, unit: '1', min: 0.01, description: 'damping ratio of the smoothing filter (eq. 1)'}
   - {name: human.reference.delay_fraction, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: '1', min: 1.0e-3, description: 'smoothing filter delay t_d over the estimated cycle time while walking'}
   - {name: human.reference.delay_stand, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: s, min: 1.0e-3, description: 'smoothing filter delay t_d while standing'}
-  - {name: human.foot_clearance, type: Real, causality: parameter, variability: fixed, start: 0.002, unit: m, min: 0, description: 'height the residual foot must clear before its next heel strike counts'}
+  - {name: human.foot_clearance, type: Real, causality: parameter, variability: fixed, start: 0.01, unit: m, min: 0, description: 'height the residual foot must clear (its lowest point) before its next heel strike counts'}
+  - {name: human.strike_force, type: Real, causality: parameter, variability: fixed, start: 36.8, unit: N, min: 0, description: 'residual ground force that makes a heel strike (the F_n > 0 of Fig. 3; 0.05 body weights, as the prosthesis FSM''s T51, so that a toe brushing the ground in swing is no heel strike)'}
   - {name: human.support, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'stand-in support: 1 = half the weight up, trunk and hip held at zero, forward motion braked', min: 0, max: 1}
   - {name: human.support.hip_stiffness, type: Real, causality: parameter, variability: fixed, start: 500, description: stand-in hip impedance stiffness (standing P_h), unit: N.m/rad, min: 0}
   - {name: human.support.hip_damping, type: Real, causality: parameter, variability: fixed, start: 100, description: stand-in hip impedance damping D_h, unit: N.m.s/rad, min: 0}

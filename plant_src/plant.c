@@ -247,7 +247,7 @@ void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double 
 
 void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState *human, const double x[NX],
                                      double z[NZ]) {
-    ResidualFoot foot = {0.0, 0.0};
+    ResidualFoot foot = {0.0, 0.0, 0.0};
     double q[NJ], qd[NJ], vorg[NJ][2], wf[NJ];
     Kinematics k;
     int j, c;
@@ -271,7 +271,10 @@ void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState 
         if (c < NC_FOOT) {
             double vx = vorg[jb][0] - wf[jb] * (pos[1] - k.org[jb][1]);
             double vy = vorg[jb][1] + wf[jb] * (pos[0] - k.org[jb][0]);
-            z[Z_STICK + c] = ground_stick_margin(p, pos[1], vx, vy, x[X_U + c]) / (p->k_ground > 0 ? p->k_ground : 1.0);
+            GroundContact g;
+            ground_contact(p, pos[1], vx, vy, x[X_U + c], &g);
+            z[Z_STICK + c] = g.stick_margin / (p->k_ground > 0 ? p->k_ground : 1.0);
+            foot.normal_force += g.fn;
         }
     }
     z[Z_STOP_EXT] = q[J_KNEE] + p->stop_ext;
