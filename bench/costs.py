@@ -136,8 +136,9 @@ def breakdown(case: Case) -> dict[str, Any]:
             cleanup(plan)
     raw: dict[Key, Any] = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     solver_class = type(master.plant.solver) if isinstance(master.plant, p.MePlant) else None
-    rhs_fn = getattr(solver_class, "f", None) if solver_class else None
-    root_fn = getattr(solver_class, "g", None) if solver_class else None
+    # DirectCvode's callbacks are _f/_g, FMPy's CVodeSolver's (the reference path) f/g
+    rhs_fn = (getattr(solver_class, "_f", None) or getattr(solver_class, "f", None)) if solver_class else None
+    root_fn = (getattr(solver_class, "_g", None) or getattr(solver_class, "g", None)) if solver_class else None
     total = _cum(raw, m.Master.run)
     rhs = _cum(raw, rhs_fn)
     roots = _cum(raw, root_fn) + _cum(raw, getattr(p.MePlant, "_indicators", None))
@@ -145,9 +146,10 @@ def breakdown(case: Case) -> dict[str, Any]:
     steps_total = _cum(raw, m.Master._step_controllers)
     from fmpy.fmi2 import FMU2Slave
 
-    controller_do_step = _cum_from(raw, FMU2Slave.doStep, m.Master._step_controllers)
-    for hook in getattr(m, "PROFILE_CONTROLLER_DOSTEP", ()):  # a faster master may call doStep elsewhere
-        controller_do_step += _cum(raw, hook)
+    from orchestrator.fmi import SlaveCalls
+
+    controller_do_step = _cum_from(raw, FMU2Slave.doStep, m.Master._step_controllers) \
+        + _cum_from(raw, SlaveCalls.do_step, m.Master._step_controllers)
     parts = {
         "plant_rhs": rhs,
         "event_indicators": roots,

@@ -121,6 +121,34 @@ class Block:
         return {name: self.value(name) for name in self.where}
 
 
+class Writer:
+    """Sets a fixed set of variables (given as a dict with exactly these names) with cached reference arrays:
+    one call when they are all Real (a controller's sensed inputs), else ``set_values``."""
+
+    def __init__(self, calls: Calls, ports: dict[str, Port], names: list[str]) -> None:
+        self.calls = calls
+        self.ports = ports
+        self.names = list(dict.fromkeys(names))
+        self.all_real = bool(self.names) and all(kind_of(ports[n]) == "Real" for n in self.names) and calls.raw
+        if self.all_real:
+            self._vr = np.asarray([ports[n].value_reference for n in self.names], dtype=np.uint32)
+            self._values = np.zeros(len(self.names), dtype=np.float64)
+            self._function = calls.function("fmi2SetReal", _GET_SET)
+            self._args = (self._vr.ctypes.data, len(self.names), self._values.ctypes.data)
+
+    def write(self, values: dict[str, Any]) -> None:
+        if not self.all_real or len(values) != len(self.names):
+            set_values(self.calls, self.ports, values)
+            return
+        buffer = self._values
+        for i, name in enumerate(self.names):
+            buffer[i] = float(values[name])
+        refs, n, data = self._args
+        status = self._function(self.calls.component, refs, n, data)
+        if status > FMI2_WARNING:
+            raise FMICallException(function="fmi2SetReal", status=status)
+
+
 def set_values(calls: Calls, ports: dict[str, Port], values: dict[str, Any]) -> None:
     """Sets variables by name (Real as float, Integer rounded, Boolean, String), one call per type."""
     groups: dict[str, tuple[list[int], list[Any]]] = {}

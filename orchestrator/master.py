@@ -29,7 +29,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from orchestrator.errors import ScenarioError, UserError
-from orchestrator.fmi import Block, SlaveCalls, set_values
+from orchestrator.fmi import Block, SlaveCalls, Writer, set_values
 from orchestrator.fmu import LogBook, instantiate
 from orchestrator.intent import Schedule, start_value
 from orchestrator.plant import CsPlant, Event, MePlant, PlantStop, make_plant
@@ -61,6 +61,7 @@ class _Controller:
         outputs = [p.name for p in plan.fmu.ports.values() if p.causality == "output"
                    and p.type in ("Real", "Integer", "Boolean", "Enumeration")]
         self.reader = Block(self.calls, plan.fmu.ports, outputs)
+        self.writer = Writer(self.calls, plan.fmu.ports, [link.target_port.name for link in links_in])
         self.where_prefix = f"controller '{plan.name}' ({plan.fmu.path.name}) at t = "
         # (input name, source instance or PLANT, source port, Real target?, gain, offset)
         self.wires = [(link.target_port.name, link.source, link.source_port.name, link.target_port.type == "Real",
@@ -146,6 +147,7 @@ class Master:
         self._row_outputs: list[tuple[int, dict[str, Any], str]] = []
         self._row_other: list[tuple[int, str, str]] = []
         self._row_inputs: list[tuple[int, str]] = []
+        self._row_input_version = -1
         for i, column in enumerate(self.plan.record, start=1):
             if column.startswith("sensed."):
                 self._row_sensed.append((i, self.chains[column[7:]]))
@@ -224,7 +226,7 @@ class Master:
                     value = gain * float(value) + offset
                 inputs[target] = value
             self._where = (controller.where_prefix, t, " s")
-            controller.set_values(inputs)
+            controller.writer.write(inputs)
             controller.inputs = inputs
             controller.calls.do_step(t, controller.plan.step)
             controller.read_outputs()
@@ -248,9 +250,11 @@ class Master:
         for i, instance, port in self._row_other:
             row[i] = _number(self.plant_reader.value(port) if instance == PLANT else
                              self._controller_value(instance, port))
-        current = self.plant.current_inputs
-        for i, name in self._row_inputs:
-            row[i] = _number(current.get(name, math.nan))
+        if self._row_input_version != self.plant.input_version:  # the held inputs stay in the buffer otherwise
+            self._row_input_version = self.plant.input_version
+            current = self.plant.current_inputs
+            for i, name in self._row_inputs:
+                row[i] = _number(current.get(name, math.nan))
         self.recorder.sample_row(row)
 
     def _controller_value(self, instance: str, port: str) -> Any:

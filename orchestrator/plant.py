@@ -134,6 +134,7 @@ class _PlantBase:
         # the value every input holds now: its start value until the master sets it
         self.current_inputs: dict[str, Any] = {p.name: start_value(p.type, p.start) for p in fmu.ports.values()
                                                if p.causality == "input"}
+        self.input_version = 0  # counts the changes of current_inputs (the recorder re-reads them then)
 
     def set_values(self, values: dict[str, Any]) -> None:
         set_values(self.calls, self.fmu.ports, values)
@@ -169,6 +170,7 @@ class MePlant(_PlantBase):
         fmu.enterInitializationMode()
         self.set_values(inputs)
         self.current_inputs.update(inputs)
+        self.input_version += 1
         fmu.exitInitializationMode()
         self.time = start
         self._event_iteration()
@@ -212,6 +214,7 @@ class MePlant(_PlantBase):
         if not changed:
             return False
         current.update(changed)
+        self.input_version += 1
         if any(name in self._discrete_inputs for name in changed):
             self.instance.enterEventMode()
             self.set_values(changed)
@@ -303,6 +306,7 @@ class CsPlant(_PlantBase):
         self.instance.enterInitializationMode()
         self.set_values(inputs)
         self.current_inputs.update(inputs)
+        self.input_version += 1
         self.instance.exitInitializationMode()
         self.time = start
 
@@ -311,6 +315,7 @@ class CsPlant(_PlantBase):
         if changed:
             self.set_values(changed)
             self.current_inputs.update(changed)
+            self.input_version += 1
         return bool(changed)
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
