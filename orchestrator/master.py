@@ -61,6 +61,7 @@ class _Controller:
         outputs = [p.name for p in plan.fmu.ports.values() if p.causality == "output"
                    and p.type in ("Real", "Integer", "Boolean", "Enumeration")]
         self.reader = Block(self.calls, plan.fmu.ports, outputs)
+        self.output_selection = self.reader.select(list(self.reader.where))
         self.writer = Writer(self.calls, plan.fmu.ports, [link.target_port.name for link in links_in])
         self.where_prefix = f"controller '{plan.name}' ({plan.fmu.path.name}) at t = "
         # (input name, source instance or PLANT, source port, Real target?, gain, offset)
@@ -76,7 +77,7 @@ class _Controller:
 
     def read_outputs(self) -> None:
         self.reader.read()
-        self.outputs.update(self.reader.as_dict())
+        self.output_selection.update(self.outputs)
 
 
 class Master:
@@ -132,7 +133,7 @@ class Master:
         # plant values the loop itself needs (controller inputs, sensor chains, the fall flag) as a dict
         needed = {link.source_port.name for link in plan.links if link.source == PLANT} | set(self.chains)
         needed.add("fallen")
-        self._needed = [name for name in self.plant_reader.where if name in needed]
+        self._needed = self.plant_reader.select([name for name in self.plant_reader.where if name in needed])
         self._plant_links = [(link.target_port.name, link.source, link.source_port.name,
                               link.target_port.type == "Real", link.gain, link.offset)
                              for link in plan.links if link.target == PLANT]
@@ -200,11 +201,8 @@ class Master:
 
     # ---- one communication point -----------------------------------------------------------------------------
     def _read_plant(self) -> None:
-        reader = self.plant_reader
-        reader.read()
-        values = self.plant_values
-        for name in self._needed:
-            values[name] = reader.value(name)
+        self.plant_reader.read()
+        self._needed.update(self.plant_values)
 
     def _sense(self, t: float) -> None:
         values = self.plant_values
