@@ -12,17 +12,20 @@ static const double PI = 3.14159265358979323846;
 static const double DEG = 3.14159265358979323846 / 180.0;
 static const double NO_EVENT = 1e300;
 
-/* Rough hip templates, theta_h in degrees over time normalized by t~_cyc (Fig. 4). */
+/* Rough hip templates, theta_h in degrees over time normalized by t~_cyc (Fig. 4; knots of [S]). The stop
+ * step holds the swing at 25 deg until 0.8 and places the foot under the hip at 1.05, where [S] returns
+ * to 0 deg at 0.75: with the passive knee of this model the earlier return lands the foot with the knee
+ * still flexed from the swing, and the knee then collapses under the standing load. */
 typedef struct {
     int n;
-    double s[5], hip_deg[5];
+    double s[6], hip_deg[6];
 } Template;
 
 static const Template TEMPLATES[] = {
     {1, {0.0}, {0.0}},                                                     /* stand */
     {5, {0.0, 0.25, 0.5, 0.51, 1.0}, {0.0, -15.0, -15.0, 25.0, 25.0}},     /* start */
     {5, {0.0, 0.25, 0.5, 0.51, 1.0}, {25.0, -10.0, -10.0, 25.0, 25.0}},    /* cycle */
-    {5, {0.0, 0.25, 0.5, 0.51, 0.75}, {25.0, -10.0, -10.0, 25.0, 0.0}},    /* stop */
+    {6, {0.0, 0.25, 0.5, 0.51, 0.8, 1.05}, {25.0, -10.0, -10.0, 25.0, 25.0, 0.0}},    /* stop */
 };
 
 double human_touchdown_height(const HumanParams *hp) { return hp->leg_length * cos(hp->attack_angle); }
@@ -188,7 +191,7 @@ void human_walk_indicators(const HumanParams *hp, const HumanWalkState *s, const
         z[ZH_LIFTOFF] = 1.0;
     }
     z[ZH_FOOT_CLEAR] = foot->lowest_y - hp->foot_clearance;
-    z[ZH_FOOT_STRIKE] = foot->normal_force - hp->strike_force;
+    z[ZH_FOOT_STRIKE] = foot->heel_force - hp->strike_force;
 }
 
 static void report(void (*log)(void *, const char *), void *context, double t, const char *what,
@@ -261,8 +264,8 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
             changed = 1;
         }
     } else {
-        /* a heel strike loads the foot: a toe brushing the ground in swing is not one */
-        int strike = s->foot_airborne && foot->normal_force >= hp->strike_force;
+        /* a heel strike loads the heel: a toe brushing the ground in swing is not one */
+        int strike = s->foot_airborne && foot->heel_force >= hp->strike_force;
         if (strike && t - s->residual_entry >= guard) {
             int previous = s->residual;
             residual_heel_strike(hp, s, t, speed, foot->heel_x);

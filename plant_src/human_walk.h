@@ -23,7 +23,7 @@ enum { TEMPLATE_STAND, TEMPLATE_START, TEMPLATE_CYCLE, TEMPLATE_STOP };
 
 /* Residual foot seen by the human: the lowest of heel and ball, and the heel's x. */
 typedef struct {
-    double lowest_y, heel_x, normal_force;
+    double lowest_y, heel_x, heel_force; /* lowest point's height, heel x, heel's ground force */
 } ResidualFoot;
 
 void human_walk_start(const HumanParams *hp, HumanWalkState *s, double t, int walking, double speed,

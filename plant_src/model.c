@@ -159,6 +159,7 @@ static void read_params(const FmuInstance *inst, PlantParams *p) {
     p->support_trunk_d = r[VR_human_support_trunk_damping];
     p->support_brake = r[VR_human_support_brake_damping];
     p->total_mass = p->mass[B_TRUNK] + p->mass[B_THIGH] + p->mass[B_CALF] + p->mass[B_FOOT];
+    p->collapse_hip_height = r[VR_fall_hip_height];
     read_human_params(inst, p);
 }
 
@@ -314,7 +315,7 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
             return fmu_error(inst, "the right-hand side is not finite at the initial state");
         foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
         foot.heel_x = o.pt[C_HEEL][0];
-        foot.normal_force = o.fn[C_HEEL] + o.fn[C_BALL];
+        foot.heel_force = o.fn[C_HEEL];
         human_walk_start(&m->params.human, &m->human, inst->s.time, walking,
                          walking ? inst->s.r[VR_init_speed] : u.speed_cmd, x + X_Q, &foot, x + X_H);
     }
@@ -350,7 +351,7 @@ int plant_human_update(FmuInstance *inst, const double x[NX]) {
     if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0) return -1;
     foot.lowest_y = fmin(o.pt[C_HEEL][1], o.pt[C_BALL][1]);
     foot.heel_x = o.pt[C_HEEL][0];
-    foot.normal_force = o.fn[C_HEEL] + o.fn[C_BALL];
+    foot.heel_force = o.fn[C_HEEL];
     /* transitions change no continuous state, so the same kinematics serve every round */
     while (transitions < 8 && human_walk_event(&m->params.human, &m->human, inst->s.time, inst->s.b[VR_walk] != fmi2False,
                                                inst->s.r[VR_speed_cmd], o.q, o.qd, &foot, &next, log_human, inst))
@@ -359,10 +360,19 @@ int plant_human_update(FmuInstance *inst, const double x[NX]) {
     return transitions;
 }
 
-/* Sets `fallen` when a fall point is on or below the ground; asks to terminate if stop_on_fall. */
+/* Sets `fallen` when a fall point is on or below the ground, or the hip has sunk below fall.hip_height;
+   asks to terminate if stop_on_fall. */
 fmi2Status plant_check_fall(FmuInstance *inst, const PlantOutputs *o, int *terminate) {
     int c;
     if (terminate) *terminate = 0;
+    if (o->hip[1] <= inst->s.m.params.collapse_hip_height) {
+        inst->s.b[VR_fallen] = fmi2True;
+        if (!inst->s.m.fall_reported) {
+            fmu_log(inst, fmi2OK, "logEvents", "fall at t = %.6g s: the hip sank to %.3g m (fall.hip_height)",
+                    inst->s.time, o->hip[1]);
+            inst->s.m.fall_reported = 1;
+        }
+    }
     for (c = NC_FOOT; c < NC; c++) {
         if (o->pt[c][1] <= 0.0) {
             inst->s.b[VR_fallen] = fmi2True;

@@ -10,7 +10,7 @@ default_experiment:
   stop: 5
   step: 0.005
   tolerance: 1.0e-06
-event_indicators: 14
+event_indicators: 15
 sources:
 - model.c
 - plant.c
@@ -116,7 +116,7 @@ variables:
   - {name: human.thrust.gain_max, type: Real, causality: parameter, variability: fixed, start: 1000, unit: kg/m, min: 0, description: 'upper bound of the K_thrust update (eq. 2)'}
   - {name: human.lift.gain, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: s, min: 0, description: 'F_lift = gain k_p (lift_speed - v_target) cos(pi theta_p / (2 alpha_p))'}
   - {name: human.lift.speed, type: Real, causality: parameter, variability: fixed, start: 1.1, unit: m/s, min: 0, description: 'target speed below which the lift force acts'}
-  - {name: human.lift.stop_speed, type: Real, causality: parameter, variability: fixed, start: 0.3, unit: m/s, min: 0, description: 'extra lift during the stop step, as an added speed deficit'}
+  - {name: human.lift.stop_speed, type: Real, causality: parameter, variability: fixed, start: 0, unit: m/s, min: 0, description: 'extra lift during the stop step, as an added speed deficit (the paper adds some, amount not given; with this model any extra lift bounces the intact leg off the ground in the stop step, so 0)'}
   - {name: human.brake_damping, type: Real, causality: parameter, variability: fixed, start: 50, unit: N.s/m, min: 0, description: 'F_x = -c qd1 while standing and during the stop step'}
   - {name: human.hip.stiffness_walk, type: Real, causality: parameter, variability: fixed, start: 2000, unit: N.m/rad, min: 0, description: hip impedance stiffness P_h while walking}
   - {name: human.hip.stiffness_stand, type: Real, causality: parameter, variability: fixed, start: 500, unit: N.m/rad, min: 0, description: hip impedance stiffness P_h while standing}
@@ -130,7 +130,7 @@ variables:
   - {name: human.reference.delay_fraction, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: '1', min: 1.0e-3, description: 'smoothing filter delay t_d over the estimated cycle time while walking'}
   - {name: human.reference.delay_stand, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: s, min: 1.0e-3, description: 'smoothing filter delay t_d while standing'}
   - {name: human.foot_clearance, type: Real, causality: parameter, variability: fixed, start: 0.01, unit: m, min: 0, description: 'height the residual foot must clear (its lowest point) before its next heel strike counts'}
-  - {name: human.strike_force, type: Real, causality: parameter, variability: fixed, start: 36.8, unit: N, min: 0, description: 'residual ground force that makes a heel strike (the F_n > 0 of Fig. 3; 0.05 body weights, as the prosthesis FSM''s T51, so that a toe brushing the ground in swing is no heel strike)'}
+  - {name: human.strike_force, type: Real, causality: parameter, variability: fixed, start: 36.8, unit: N, min: 0, description: 'ground force on the residual heel that makes a heel strike (the F_n > 0 of Fig. 3; 0.05 body weights, as the prosthesis FSM''s T51, so that a toe brushing the ground in swing is no heel strike)'}
   - {name: human.support, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'stand-in support: 1 = half the weight up, trunk and hip held at zero, forward motion braked', min: 0, max: 1}
   - {name: human.support.hip_stiffness, type: Real, causality: parameter, variability: fixed, start: 500, description: stand-in hip impedance stiffness (standing P_h), unit: N.m/rad, min: 0}
   - {name: human.support.hip_damping, type: Real, causality: parameter, variability: fixed, start: 100, description: stand-in hip impedance damping D_h, unit: N.m.s/rad, min: 0}
@@ -159,6 +159,7 @@ variables:
   - {name: init.qd.tube_y, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of tube sensor extension (prismatic), unit: m/s}
   - {name: init.qd.tube_rot, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of tube sensor rotation, unit: rad/s}
   - {name: init.qd.ankle, type: Real, causality: parameter, variability: fixed, start: 0, description: initial rate of ankle (theta_a = -q), unit: rad/s}
+  - {name: fall.hip_height, type: Real, causality: parameter, variability: fixed, start: 0.6, unit: m, description: 'a hip lower than this is a fall too: a collapse onto the flexed knee that no fall point touches the ground for (standing hip height about 0.91 m)'}
   - {name: stop_on_fall, type: Boolean, causality: parameter, variability: fixed, start: true, description: ask the host to terminate when a fall point touches the ground}
   - {name: cs.rel_tol, type: Real, causality: parameter, variability: fixed, start: 0.001, description: 'Co-Simulation: CVODE relative tolerance (the reduced-order paper used 1e-2 with ode23s)', unit: '1', min: 1.0e-14, max: 1}
   - {name: cs.abs_tol, type: Real, causality: parameter, variability: fixed, start: 0.0001, description: 'Co-Simulation: CVODE absolute tolerance, scaled by each state''s nominal (angles 1 rad, deformations 0.01 m)', unit: '1', min: 1.0e-16, max: 1}

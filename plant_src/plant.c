@@ -274,11 +274,12 @@ void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState 
             GroundContact g;
             ground_contact(p, pos[1], vx, vy, x[X_U + c], &g);
             z[Z_STICK + c] = g.stick_margin / (p->k_ground > 0 ? p->k_ground : 1.0);
-            foot.normal_force += g.fn;
+            if (c == C_HEEL) foot.heel_force = g.fn;
         }
     }
     z[Z_STOP_EXT] = q[J_KNEE] + p->stop_ext;
     z[Z_STOP_FLX] = -q[J_KNEE] - p->stop_flx;
+    z[Z_COLLAPSE] = k.org[J_HIP][1] - p->collapse_hip_height;
     if (human) {
         foot.lowest_y = fmin(z[Z_CONTACT + C_HEEL], z[Z_CONTACT + C_BALL]);
         human_walk_indicators(&p->human, human, q, qd, &foot, z + Z_HUMAN);

@@ -39,7 +39,7 @@ enum { E_GROUND_NORMAL, E_GROUND_TANGENTIAL, E_KNEE_DISS, E_ANKLE_DISS, E_SOCKET
 #define NX (X_H + NXH)
 
 /* Event indicators. */
-enum { Z_CONTACT = 0, Z_STICK = Z_CONTACT + NC, Z_STOP_EXT = Z_STICK + NC_FOOT, Z_STOP_FLX, Z_HUMAN,
+enum { Z_CONTACT = 0, Z_STICK = Z_CONTACT + NC, Z_STOP_EXT = Z_STICK + NC_FOOT, Z_STOP_FLX, Z_COLLAPSE, Z_HUMAN,
        NZ = Z_HUMAN + NZH };
 
 typedef struct {
@@ -66,6 +66,7 @@ typedef struct {
     int human_enabled, human_support;
     double support_hip_k, support_hip_d, support_trunk_k, support_trunk_d, support_brake;
     double total_mass;
+    double collapse_hip_height; /* a hip below this height is a fall (a collapse that no fall point shows) */
     HumanParams human; /* the human controller (human.enabled) */
 } PlantParams;
 

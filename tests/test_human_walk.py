@@ -1,0 +1,173 @@
+"""The human controller in the plant, in closed loop with damping_knee.fmu through the orchestrator.
+
+Gait quantities are measured here from the recorded signals (heel strikes from the residual ground
+force, speed from the hip travel), or by the orchestrator's metrics module; the bands are the
+reduced-order paper's (REFERENCE.md section 6, issue "Human controller in the plant").
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import product_fmu
+from orchestrator.recorder import read_csv
+from orchestrator.runner import run_scenario
+
+STRIKE_FORCE = 36.8  # N: 0.05 body weights
+
+
+def walk_scenario(tmp_path: Path, name: str, speed: float, stop_time: float, *, stop_at: float | None = None,
+                  interface: str = "model_exchange") -> Path:
+    walk = [{"at": 0.0, "value": False}, {"at": 1.0, "value": True}]
+    if stop_at is not None:
+        walk.append({"at": stop_at, "value": False})
+    data = {
+        "name": name,
+        "plant": {"fmu": str(product_fmu("plant")), "interface": interface, "relative_tolerance": 1e-6,
+                  "parameters": {"knee.device": 1, "init.mode": 1}},
+        "controllers": {"knee": {"fmu": str(product_fmu("damping_knee"))}},
+        "sensors": {"knee_angle": [{"type": "quantize", "counts_per_rev": 4096}]},
+        "intent": {"walk": walk, "speed_cmd": [{"at": 0.0, "value": speed}]},
+        "stop_time": stop_time, "seed": 1, "report": False,
+    }
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def run(path: Path, out: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    summary = run_scenario(path, out, progress=False)
+    return summary, read_csv(out / "result.csv")
+
+
+def heel_strikes(data: dict[str, np.ndarray]) -> np.ndarray:
+    """Times where the residual foot's ground force rises through 0.05 body weights after a swing."""
+    loaded = data["grf_y"] > STRIKE_FORCE
+    time = data["time"]
+    strikes, last_off = [], -np.inf
+    for i in range(1, len(time)):
+        if loaded[i - 1] and not loaded[i]:
+            last_off = time[i]
+        if loaded[i] and not loaded[i - 1] and time[i] - last_off > 0.15:
+            strikes.append(time[i])
+    return np.array(strikes)
+
+
+def stride_speed_after(data: dict[str, np.ndarray], strikes: np.ndarray, skip: int) -> float:
+    """Mean speed (hip travel over time) from the skip-th heel strike to the last."""
+    t0, t1 = strikes[skip], strikes[-1]
+    x0, x1 = np.interp([t0, t1], data["time"], data["hip_x"])
+    return float((x1 - x0) / (t1 - t0))
+
+
+@pytest.fixture(scope="module")
+def walk_1_1(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict[str, np.ndarray]]:
+    tmp = tmp_path_factory.mktemp("walk11")
+    return run(walk_scenario(tmp, "walk11", 1.1, 20.0), tmp / "out")
+
+
+def test_walking_at_1_1_tracks_the_intended_speed(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
+    summary, data = walk_1_1
+    assert summary["status"] == "completed", summary["reason"]
+    strikes = heel_strikes(data)
+    assert len(strikes) >= 12
+    speed = stride_speed_after(data, strikes, skip=5)
+    assert speed == pytest.approx(1.1, rel=0.05)
+
+
+def test_gait_at_1_1_is_in_the_paper_bands(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
+    summary, _ = walk_1_1
+    m = summary["metrics"]["1.10"]
+    assert m["strides"] >= 8
+    assert abs(m["stance_fraction_residual"] - 0.53) <= 0.05
+    assert abs(m["stance_fraction_intact"] - 0.57) <= 0.05
+    assert 50.0 <= m["knee_flexion_peak_swing_deg"] <= 70.0
+    assert m["knee_flexion_peak_stance_deg"] <= 20.0
+    assert abs(m["hip_height_peak_residual_stance_mm"] - 902.0) <= 10.0
+    assert abs(m["hip_height_peak_intact_stance_mm"] - 900.0) <= 10.0
+    assert 0.7 <= m["knee_torque_peak_Nm_per_kg"] <= 1.3
+    assert 1.0 <= m["ankle_torque_peak_Nm_per_kg"] <= 2.0
+
+
+def test_residual_ground_force_has_the_double_hump(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
+    _, data = walk_1_1
+    strikes = heel_strikes(data)
+    humps = 0
+    for t0, t1 in zip(strikes[5:-1], strikes[6:]):
+        window = (data["time"] >= t0) & (data["time"] < t1) & (data["grf_y"] > STRIKE_FORCE)
+        force = data["grf_y"][window]
+        force = force[: np.argmax(force < STRIKE_FORCE)] if np.any(force < STRIKE_FORCE) else force
+        half = len(force) // 2
+        first, second = force[:half].max(), force[half:].max()
+        valley = force[np.argmax(force[:half]): half + np.argmax(force[half:])].min()
+        humps += valley < 0.95 * min(first, second)
+    assert humps >= 4  # in (nearly) every steady stance: loading peak, mid-stance valley, push-off peak
+
+
+ALLOWED = {  # human_state transitions of Fig. 3 (0 Stand; 100 + 10 residual + intact)
+    (0, 111),
+    (111, 112), (112, 122), (112, 124), (111, 121),  # start step: intact touches down, residual strikes
+    (122, 124), (124, 121), (121, 122), (122, 121),  # cycle: DoSupport at strike, lift-off, touchdown
+    (124, 134), (122, 134), (121, 131), (112, 134), (134, 131), (131, 132), (132, 131), (132, 134),
+    (134, 0), (131, 0), (132, 0),  # stop step ends at the residual strike
+    (112, 121), (121, 124),  # a residual strike while the intact leg swings; touchdown into double support
+}
+
+
+def transitions(states: np.ndarray) -> list[tuple[int, int]]:
+    changes = np.nonzero(np.diff(states) != 0)[0]
+    return [(int(states[i]), int(states[i + 1])) for i in changes]
+
+
+def test_walk_and_stop_follow_the_state_machine_and_end_standing_still(tmp_path: Path) -> None:
+    summary, data = run(walk_scenario(tmp_path, "stop", 1.1, 16.0, stop_at=8.0), tmp_path / "out")
+    assert summary["status"] == "completed", summary["reason"]
+    seen = transitions(data["human_state"])
+    illegal = [pair for pair in seen if pair not in ALLOWED]
+    assert illegal == []
+    visited = {int(s) for s in data["human_state"]}
+    assert {0, 111, 121, 122, 124}.issubset(visited) and visited & {131, 132, 134}
+    assert seen[0] == (0, 111) and seen[-1][1] == 0
+    # at rest and standing at the end
+    end = data["time"] > 14.0
+    assert np.all(data["human_state"][end] == 0)
+    assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.01
+    assert np.max(np.abs(data["qd.trunk_y"][end])) < 0.01
+    assert np.all(data["hip_y"][end] > 0.88)
+    assert np.all(data["contact.heel.normal_force"][end] + data["contact.ball.normal_force"][end] > 100.0)
+
+
+def test_steady_walking_at_0_8_for_30_s(tmp_path: Path) -> None:
+    summary, data = run(walk_scenario(tmp_path, "walk08", 0.8, 31.0), tmp_path / "out")
+    assert summary["status"] == "completed", summary["reason"]
+    strikes = heel_strikes(data)
+    assert len(strikes) >= 18
+    assert stride_speed_after(data, strikes, skip=5) == pytest.approx(0.8, rel=0.05)
+
+
+def test_model_exchange_and_co_simulation_walk_alike(tmp_path: Path) -> None:
+    results = {}
+    for interface in ("model_exchange", "co_simulation"):
+        summary, data = run(walk_scenario(tmp_path, interface, 1.1, 9.0, interface=interface), tmp_path / interface)
+        assert summary["status"] == "completed", summary["reason"]
+        strikes = heel_strikes(data)
+        results[interface] = (len(strikes), stride_speed_after(data, strikes, skip=2))
+    (n_me, v_me), (n_cs, v_cs) = results["model_exchange"], results["co_simulation"]
+    assert abs(n_me - n_cs) <= 1
+    assert v_cs == pytest.approx(v_me, rel=0.02)
+
+
+def test_walking_summary_reports_step_to_step_outputs(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
+    _, data = walk_1_1
+    late = data["time"] > 10.0
+    # v_cyc, stride length/time and the cycle-time estimate are consistent with each other and the speed
+    assert np.allclose(data["stride_length"][late] / data["stride_time"][late], 1.1, rtol=0.05)
+    assert np.allclose(data["cycle_time_estimate"][late], data["stride_length"][late] / 1.1, rtol=0.05)
+    assert np.allclose(data["v_cyc"][late], 1.1, rtol=0.06)
+    assert np.all(data["k_thrust"][late] > 0.0)
+    json.dumps(float(data["k_thrust"][-1]))
