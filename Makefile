@@ -51,12 +51,13 @@ docs: | setup
 test: fmus test-fmus
 	$(PY) -m pytest -q
 
+# The 40 s walking trial. A fall is a result (summary.json says when and why), not a broken demo;
+# a failed run (bad input, an FMU error) is.
 demo: fmus
-	@if [ -f scenarios/walk_40s_damping.yaml ]; then \
-	  $(PY) -m orchestrator run scenarios/walk_40s_damping.yaml --out results/walk_40s_damping; \
-	else \
-	  $(PY) -m orchestrator run scenarios/stand.yaml --out results/stand; \
-	fi
+	@$(PY) -m orchestrator run scenarios/walk_40s_damping.yaml --out results/walk_40s_damping; \
+	  status=$$($(PY) -c "import json; print(json.load(open('results/walk_40s_damping/summary.json'))['status'])"); \
+	  echo "demo: $$status; results in results/walk_40s_damping/ (result.csv, summary.json, report.png)"; \
+	  [ "$$status" != failed ]
 
 bench: fmus
 	$(PY) bench/run.py --out bench/results.json
