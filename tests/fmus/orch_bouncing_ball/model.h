@@ -2,6 +2,8 @@
 #ifndef MODEL_H
 #define MODEL_H
 
+#define MODEL_WITHOUT_WORKSPACE /* the glue supplies the lifecycle hooks */
+
 typedef struct ModelState {
     int unused; /* the model keeps everything in the variable table */
 } ModelState;

@@ -1,11 +1,7 @@
 /* u = -K*y; doStep fails from fail_time on, with the status given by fail_status. */
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
-void model_free(FmuInstance *inst) { (void)inst; }
-fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
 fmi2Status model_exit_initialization(FmuInstance *inst) { (void)inst; return fmi2OK; }
-fmi2Status model_state_restored(FmuInstance *inst) { (void)inst; return fmi2OK; }
 fmi2Status model_evaluate(FmuInstance *inst) { (void)inst; return fmi2OK; }
 
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {

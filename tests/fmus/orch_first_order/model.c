@@ -3,11 +3,7 @@
 
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
-void model_free(FmuInstance *inst) { (void)inst; }
-fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
 fmi2Status model_exit_initialization(FmuInstance *inst) { return model_evaluate(inst); }
-fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
 
 fmi2Status model_evaluate(FmuInstance *inst) {
     fmi2Real *r = inst->s.r;

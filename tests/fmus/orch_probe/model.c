@@ -1,11 +1,7 @@
 /* Copies inputs to outputs at each step; only its ports matter to the tests. */
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
-void model_free(FmuInstance *inst) { (void)inst; }
-fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
 fmi2Status model_exit_initialization(FmuInstance *inst) { (void)inst; return fmi2OK; }
-fmi2Status model_state_restored(FmuInstance *inst) { (void)inst; return fmi2OK; }
 fmi2Status model_evaluate(FmuInstance *inst) { (void)inst; return fmi2OK; }
 
 fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {

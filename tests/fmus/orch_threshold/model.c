@@ -1,9 +1,6 @@
 /* z = u - level: a crossing caused by an input change at a communication point must reach event mode. */
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
-void model_free(FmuInstance *inst) { (void)inst; }
-fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
 
 fmi2Status model_exit_initialization(FmuInstance *inst) {
     inst->s.m.was_armed = inst->s.b[VR_armed] ? 1 : 0;
@@ -11,7 +8,6 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     return model_evaluate(inst);
 }
 
-fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
 
 fmi2Status model_evaluate(FmuInstance *inst) {
     inst->s.r[VR_der_x_] = 1.0;

@@ -2,6 +2,8 @@
 #ifndef MODEL_H
 #define MODEL_H
 
+#define MODEL_WITHOUT_WORKSPACE /* the glue supplies the lifecycle hooks */
+
 typedef struct ModelState {
     int was_armed;          /* armed at the previous event update */
     int step_event_pending; /* completedIntegratorStep asked for an event */

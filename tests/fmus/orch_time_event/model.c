@@ -1,16 +1,12 @@
 /* n counts the time events t_first + i*period; x integrates n, so a lost or late event shows in x. */
 #include "fmu_glue.h"
 
-fmi2Status model_instantiate(FmuInstance *inst) { (void)inst; return fmi2OK; }
-void model_free(FmuInstance *inst) { (void)inst; }
-fmi2Status model_reset(FmuInstance *inst) { (void)inst; return fmi2OK; }
 
 fmi2Status model_exit_initialization(FmuInstance *inst) {
     inst->s.m.next_event = inst->s.r[VR_t_first];
     return model_evaluate(inst);
 }
 
-fmi2Status model_state_restored(FmuInstance *inst) { return model_evaluate(inst); }
 
 fmi2Status model_evaluate(FmuInstance *inst) {
     inst->s.r[VR_der_x_] = (fmi2Real)inst->s.i[VR_n];
