@@ -2,7 +2,8 @@
 
 Categories (cumulative times of disjoint parts of ``Master.run``; cProfile's own overhead inflates the Python
 parts, so the shares matter more than the seconds):
-  plant_rhs         CVODE's right-hand-side callback (Python glue + fmi2SetTime/SetContinuousStates/GetDerivatives)
+  plant_rhs         CVODE's right-hand-side callback (fmi2SetTime/SetContinuousStates/GetDerivatives; with the C
+                    callbacks of orchestrator.native timed inside them, else the Python callback's time)
   event_indicators  CVODE's root-function callback and the master's indicator sign checks
   integrator        the rest of the Model-Exchange plant's advance: CVODE itself, event iterations, restarts
   plant_cs_doStep   the Co-Simulation plant's doStep (right-hand side and CVODE inside the FMU)
@@ -126,7 +127,15 @@ def breakdown(case: Case) -> dict[str, Any]:
     plan = _prepare(case)
     with tempfile.TemporaryDirectory(prefix="bench_prof_") as tmp:
         recorder = r.Recorder(Path(tmp) / "result.csv", plan.record)
-        master = m.Master(plan, recorder)
+
+        class TimedMaster(m.Master):
+            def _initialize(self) -> None:
+                super()._initialize()
+                context = getattr(getattr(self.plant, "solver", None), "context", None)
+                if context is not None:
+                    context.timing = 1  # the C callbacks add up their own time
+
+        master = TimedMaster(plan, recorder)
         profiler = cProfile.Profile()
         try:
             profiler.enable()
@@ -140,8 +149,14 @@ def breakdown(case: Case) -> dict[str, Any]:
     rhs_fn = (getattr(solver_class, "_f", None) or getattr(solver_class, "f", None)) if solver_class else None
     root_fn = (getattr(solver_class, "_g", None) or getattr(solver_class, "g", None)) if solver_class else None
     total = _cum(raw, m.Master.run)
-    rhs = _cum(raw, rhs_fn)
-    roots = _cum(raw, root_fn) + _cum(raw, getattr(p.MePlant, "_indicators", None))
+    context = getattr(getattr(master.plant, "solver", None), "context", None)
+    if context is not None:  # C callbacks: invisible to cProfile, timed by themselves
+        rhs, in_solver_roots = context.rhs_seconds, context.root_seconds
+        rhs_calls, root_calls = context.rhs_calls, context.root_calls
+    else:
+        rhs, in_solver_roots = _cum(raw, rhs_fn), _cum(raw, root_fn)
+        rhs_calls, root_calls = _calls(raw, rhs_fn), _calls(raw, root_fn)
+    roots = in_solver_roots + _cum(raw, getattr(p.MePlant, "_indicators", None))
     me_advance = _cum(raw, p.MePlant.advance)
     steps_total = _cum(raw, m.Master._step_controllers)
     from fmpy.fmi2 import FMU2Slave
@@ -153,8 +168,7 @@ def breakdown(case: Case) -> dict[str, Any]:
     parts = {
         "plant_rhs": rhs,
         "event_indicators": roots,
-        "integrator": max(me_advance - rhs - _cum(raw, root_fn) - _cum(raw, getattr(p.MePlant, "_indicators", None))
-                          + 0.0, 0.0) if me_advance else 0.0,
+        "integrator": max(me_advance - rhs - roots, 0.0) if me_advance else 0.0,
         "plant_cs_doStep": _cum(raw, p.CsPlant.advance),
         "plant_io": _cum(raw, m.Master._read_plant) + _cum(raw, p.MePlant.set_inputs)
         + _cum(raw, p.CsPlant.set_inputs) + _cum(raw, m.Master._plant_inputs),
@@ -175,9 +189,10 @@ def breakdown(case: Case) -> dict[str, Any]:
         "share": {k: round(v / total, 3) for k, v in parts.items()},
     }
     if rhs_fn is not None:
-        out["rhs_per_simulated_s"] = round(_calls(raw, rhs_fn) / simulated, 1)
-        out["root_evaluations_per_simulated_s"] = round(_calls(raw, root_fn) / simulated, 1)
-        out["rhs_callback_us"] = round(1e6 * rhs / max(_calls(raw, rhs_fn), 1), 2)
+        out["callbacks"] = "C (orchestrator.native)" if context is not None else "Python"
+        out["rhs_per_simulated_s"] = round(rhs_calls / simulated, 1)
+        out["root_evaluations_per_simulated_s"] = round(root_calls / simulated, 1)
+        out["rhs_callback_us"] = round(1e6 * rhs / max(rhs_calls, 1), 2)
     else:
         out.update(cs_solver_counts(case))
     top = sorted(raw.items(), key=lambda item: -item[1][2])[:12]

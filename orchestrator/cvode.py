@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from orchestrator import native
 from orchestrator.fmi import FMI2_WARNING, ModelCalls
 
 _RHS = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p)  # t, N_Vector y, N_Vector ydot, user data
@@ -27,7 +28,7 @@ class DirectCvode:
     """``advance(t_next) -> (root found, roots, t reached)`` with a stop time at t_next; ``reset(t)``."""
 
     def __init__(self, nx: int, nz: int, calls: ModelCalls, start: float, max_step: float, rtol: float,
-                 max_num_steps: int = 100000) -> None:
+                 max_num_steps: int = 100000, native_callbacks: bool = True) -> None:
         from fmpy.sundials import (CV_BDF, CVodeCreate, CVodeInit, CVodeRootInit, CVodeSetLinearSolver,
                                    CVodeSetMaxNumSteps, CVodeSetMaxStep, CVodeSetNoInactiveRootWarn,
                                    CVodeSVtolerances, CVRhsFn, CVRootFn, N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL,
@@ -70,10 +71,26 @@ class DirectCvode:
             self._get_nominals()
         self.npabstol *= self.reltol
         self.cvode_mem = CVodeCreate(CV_BDF, self.sunctx)
-        self._rhs = _RHS(self._f)
-        self._root = _ROOT(self._g)
-        self._rhs_typed = cast(self._rhs, CVRhsFn)
-        self._root_typed = cast(self._root, CVRootFn)
+        lib = native.library() if native_callbacks else None
+        self.context: native.Context | None = None
+        if lib is not None:  # C callbacks (orchestrator.native), their context passed as CVODE's user data
+            functions = calls.instance._functions
+            self.context = native.Context(
+                component=self.component, set_time=native.address(functions["fmi2SetTime"]),
+                set_x=native.address(functions["fmi2SetContinuousStates"]),
+                get_dx=native.address(functions["fmi2GetDerivatives"]),
+                get_z=native.address(functions["fmi2GetEventIndicators"]),
+                data=native.address(sundials_nvecserial.N_VGetArrayPointer_Serial), nx=self.nx, nz=self.nz,
+                discrete=int(self.discrete))
+            set_user_data = CFUNCTYPE(c_int, c_void_p, c_void_p)(native.address(sundials_cvode.CVodeSetUserData))
+            _ok(set_user_data(self.cvode_mem, ctypes.addressof(self.context)))
+            self._rhs_typed = cast(native.address(lib.orchestrator_rhs), CVRhsFn)
+            self._root_typed = cast(native.address(lib.orchestrator_root), CVRootFn)
+        else:
+            self._rhs = _RHS(self._f)
+            self._root = _ROOT(self._g)
+            self._rhs_typed = cast(self._rhs, CVRhsFn)
+            self._root_typed = cast(self._root, CVRootFn)
         self._ehfun = SUNErrHandlerFn(self._error_handler)
         _ok(CVodeInit(self.cvode_mem, self._rhs_typed, start, self.x))
         _ok(CVodeSVtolerances(self.cvode_mem, rtol, self.abstol))
@@ -154,7 +171,12 @@ class DirectCvode:
         if not self.discrete:
             self._get_x()
         self._set_stop_time(self.cvode_mem, t_next)
+        context = self.context
+        if context is not None:
+            context.failed_function = 0
         flag = self._CVode(self.cvode_mem, t_next, self.x, self._p_t_ret, self._CV_NORMAL)
+        if context is not None and context.failed_function:
+            raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
         if self.failure is not None:
             raise self.failure
         if not self.discrete:
@@ -166,6 +188,11 @@ class DirectCvode:
             info = self.error_info or (flag, "CVode", "", "")
             raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
         return flag == self._CV_ROOT_RETURN, roots, self._t_ret.value
+
+    @property
+    def callback_counts(self) -> tuple[int, int] | None:
+        """(right-hand-side, root-function) evaluations so far with the C callbacks, else None."""
+        return None if self.context is None else (self.context.rhs_calls, self.context.root_calls)
 
     def reset(self, time: float) -> None:
         if not self.discrete:

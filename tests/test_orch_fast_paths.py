@@ -1,7 +1,7 @@
 """The master's fast paths give the same result.csv, byte for byte, as the reference paths.
 
-Fast: FMI calls straight into the FMUs' C functions (orchestrator.fmi, orchestrator.cvode), rows written in
-blocks by a helper process. Reference (ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its
+Fast: FMI calls straight into the FMUs' C functions (orchestrator.fmi, orchestrator.cvode), CVODE's callbacks
+in C (orchestrator.native) or in Python, rows written in blocks by a helper process. Reference (ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its
 CVodeSolver, csv.writer row by row. Both runs happen here, on scenarios/stand.yaml as shipped and varied so
 that events, noise, filters and delays are on the path too.
 """
@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator import native
 from orchestrator.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,6 +27,7 @@ CASES = {
     "stand_cs": ["plant.interface=co_simulation"],
     "swing_me": [*SWING, *SENSORS, "stop_time=3.0"],
     "swing_cs": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation"],
+    "swing_me_python_callbacks": [*SWING, *SENSORS, "stop_time=3.0"],
 }
 
 
@@ -37,7 +39,11 @@ def _run(out: Path, sets: list[str]) -> dict:
 def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
                                     monkeypatch: pytest.MonkeyPatch) -> None:
     sets = CASES[case]
+    if case.endswith("python_callbacks"):
+        monkeypatch.setattr(native, "_tried", True)
+        monkeypatch.setattr(native, "_loaded", None)
     fast = _run(tmp_path / "fast", sets)
+    monkeypatch.undo()
     monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
     monkeypatch.setenv("ORCHESTRATOR_CSV", "csv")
     reference = _run(tmp_path / "reference", sets)

@@ -1,0 +1,184 @@
+"""CVODE's right-hand-side and root callbacks in C, compiled on first use (optional).
+
+A Model-Exchange run calls the right-hand side and the event indicators some ten thousand times per simulated
+second; through a Python callback each call costs a few microseconds of interpreter and ctypes overhead on
+top of the model's own work. These two C functions make exactly the FMI calls the Python callbacks make
+(fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives / fmi2GetEventIndicators, same arguments, same
+order), so the results are bit-identical; a status above fmi2Warning stops CVODE and is raised after it
+returns as the same ``FMICallException``.
+
+The source is compiled once with the C compiler (``cc``) into a cache folder (``ORCHESTRATOR_CACHE``, default
+``~/.cache/orchestrator``, else the temporary folder) and loaded with ctypes. Without a compiler, or with
+``ORCHESTRATOR_NATIVE=0``, the Python callbacks are used.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from ctypes import Structure, c_double, c_int, c_long, c_size_t, c_void_p
+from pathlib import Path
+
+SOURCE = r"""
+#include <stddef.h>
+#include <time.h>
+typedef int (*set_time_fn)(void *, double);
+typedef int (*vector_fn)(void *, double *, size_t);
+typedef double *(*data_fn)(void *);
+
+typedef struct {
+    void *component;
+    set_time_fn set_time;
+    vector_fn set_x, get_dx, get_z;
+    data_fn data;            /* N_VGetArrayPointer */
+    size_t nx, nz;
+    int discrete;            /* no states: FMPy's dummy state with a zero derivative */
+    int failed_function;     /* 0 none, 1 SetTime, 2 SetContinuousStates, 3 GetDerivatives, 4 GetEventIndicators */
+    int failed_status;
+    long rhs_calls, root_calls;
+    int timing;              /* 1: add up the wall time of the calls (for the benchmarks) */
+    double rhs_seconds, root_seconds;
+} Context;
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int fail(Context *c, int function, int status) {
+    c->failed_function = function;
+    c->failed_status = status;
+    return -1;
+}
+
+static int rhs(Context *c, double t, void *y, void *ydot) {
+    int s;
+    s = c->set_time(c->component, t);
+    if (s > 1) return fail(c, 1, s);
+    if (c->discrete) {
+        c->data(ydot)[0] = 0.0;
+        return 0;
+    }
+    s = c->set_x(c->component, c->data(y), c->nx);
+    if (s > 1) return fail(c, 2, s);
+    s = c->get_dx(c->component, c->data(ydot), c->nx);
+    if (s > 1) return fail(c, 3, s);
+    return 0;
+}
+
+static int root(Context *c, double t, void *y, double *gout) {
+    int s;
+    s = c->set_time(c->component, t);
+    if (s > 1) return fail(c, 1, s);
+    if (!c->discrete) {
+        s = c->set_x(c->component, c->data(y), c->nx);
+        if (s > 1) return fail(c, 2, s);
+    }
+    s = c->get_z(c->component, gout, c->nz);
+    if (s > 1) return fail(c, 4, s);
+    return 0;
+}
+
+int orchestrator_rhs(double t, void *y, void *ydot, void *user_data) {
+    Context *c = (Context *)user_data;
+    double t0;
+    int s;
+    c->rhs_calls++;
+    if (!c->timing) return rhs(c, t, y, ydot);
+    t0 = now();
+    s = rhs(c, t, y, ydot);
+    c->rhs_seconds += now() - t0;
+    return s;
+}
+
+int orchestrator_root(double t, void *y, double *gout, void *user_data) {
+    Context *c = (Context *)user_data;
+    double t0;
+    int s;
+    c->root_calls++;
+    if (!c->timing) return root(c, t, y, gout);
+    t0 = now();
+    s = root(c, t, y, gout);
+    c->root_seconds += now() - t0;
+    return s;
+}
+"""
+
+FUNCTIONS = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetDerivatives", 4: "fmi2GetEventIndicators"}
+
+
+class Context(Structure):
+    _fields_ = [("component", c_void_p), ("set_time", c_void_p), ("set_x", c_void_p), ("get_dx", c_void_p),
+                ("get_z", c_void_p), ("data", c_void_p), ("nx", c_size_t), ("nz", c_size_t), ("discrete", c_int),
+                ("failed_function", c_int), ("failed_status", c_int), ("rhs_calls", c_long), ("root_calls", c_long),
+                ("timing", c_int), ("rhs_seconds", c_double), ("root_seconds", c_double)]
+
+
+_loaded: ctypes.CDLL | None = None
+_tried = False
+
+
+def _cache_dirs() -> list[Path]:
+    dirs = []
+    if os.environ.get("ORCHESTRATOR_CACHE"):
+        dirs.append(Path(os.environ["ORCHESTRATOR_CACHE"]))
+    dirs.append(Path.home() / ".cache" / "orchestrator")
+    dirs.append(Path(tempfile.gettempdir()) / f"orchestrator-{os.getuid() if hasattr(os, 'getuid') else 0}")
+    return dirs
+
+
+def _compile(target: Path) -> bool:
+    compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if compiler is None:
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        source = Path(tmp) / "callbacks.c"
+        source.write_text(SOURCE)
+        built = Path(tmp) / target.name
+        done = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", str(built), str(source)],
+                              capture_output=True, text=True)
+        if done.returncode != 0 or not built.is_file():
+            return False
+        os.replace(built, target)  # atomic: a concurrent run sees the old file or the new one, never half of it
+    return True
+
+
+def library() -> ctypes.CDLL | None:
+    """The compiled callbacks, or None (disabled, no compiler, or no writable cache)."""
+    global _loaded, _tried
+    if _tried:
+        return _loaded
+    _tried = True
+    if os.environ.get("ORCHESTRATOR_NATIVE", "1").strip().lower() in ("0", "false", "no", "off"):
+        return None
+    key = hashlib.sha256(f"{SOURCE}{platform.machine()}{sys.platform}".encode()).hexdigest()[:16]
+    for folder in _cache_dirs():
+        target = folder / f"cvode_callbacks_{key}.so"
+        try:
+            if not target.is_file() and not _compile(target):
+                continue
+            lib = ctypes.CDLL(str(target))
+        except OSError:
+            continue
+        for name in ("orchestrator_rhs", "orchestrator_root"):
+            getattr(lib, name).restype = c_int
+        _loaded = lib
+        return lib
+    return None
+
+
+def address(function: object) -> int:
+    value = ctypes.cast(function, c_void_p).value  # type: ignore[arg-type]
+    assert value is not None
+    return value
+
+
+__all__ = ["Context", "FUNCTIONS", "library", "address"]
