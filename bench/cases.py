@@ -47,12 +47,17 @@ class Case:
         return f"{self.scenario.relative_to(ROOT)}" + (f" {extra}" if extra else "")
 
 
-def closed_loop_case(variant: str, interface: str) -> Case:
+def closed_loop_case(variant: str, interface: str, stand_in: bool = False) -> Case:
+    """The walking trial of ``variant`` if it exists and validates (unless ``stand_in``), else its stand-in."""
     walk = SCENARIOS / f"walk_40s_{variant}.yaml"
     sets = [f"plant.interface={INTERFACES[interface]}", "report=false"]
     if "BENCH_FMUS" in os.environ:
         sets += [f"plant.fmu={FMUS / 'plant.fmu'}", f"controllers.knee.fmu={FMUS / KNEE_FMU[variant]}"]
     note = f"{walk.relative_to(ROOT)} does not exist yet"
+    if stand_in:
+        extra_sets, controllers = STAND_IN[variant]
+        return Case(f"{variant}.{interface}.stand_in", SCENARIOS / "stand.yaml", sets + extra_sets, controllers,
+                    note="stand-in on stand.yaml, measured always")
     if walk.is_file():
         problem = _problem(walk, sets)
         if problem is None:

@@ -94,3 +94,41 @@ def open_loop(repetitions: int) -> dict[str, Any]:
             "orchestrator_over_fmpy": stats(ratios, 3),
             "max_abs_difference_on_grid": agreement(fmpy_result, folder / f"orch{repetitions - 1}" / "result.csv"),
         }
+
+
+def plant_cs_alone(repetitions: int) -> dict[str, Any]:
+    """The plant's Co-Simulation interface alone on the open-loop case: doStep(t_k, 5 ms) to 10 s with the inputs
+    held, no master, nothing recorded (FMPy's doStep wrapper; the FMU instantiated once per repetition). The
+    ceiling of a closed loop with the CS plant on this case."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    with tempfile.TemporaryDirectory(prefix="bench_cs_") as tmp:
+        unzipdir = extract(str(FMUS / "plant.fmu"), tmp)
+        md = read_model_description(unzipdir)
+        refs = {v.name: (v.valueReference, v.type) for v in md.modelVariables}
+        walls: list[float] = []
+        n = int(round(OPEN_LOOP_STOP / OPEN_LOOP_STEP))
+        for _ in range(repetitions):
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                            instanceName="plant")
+            started = time.perf_counter()
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0, stopTime=OPEN_LOOP_STOP)
+            fmu.enterInitializationMode()
+            for name, value in {**OPEN_LOOP_PARAMETERS, **OPEN_LOOP_INPUTS}.items():
+                ref, kind = refs[name]
+                if kind == "Real":
+                    fmu.setReal([ref], [float(value)])
+                elif kind == "Boolean":
+                    fmu.setBoolean([ref], [bool(value)])
+                else:
+                    fmu.setInteger([ref], [int(value)])
+            fmu.exitInitializationMode()
+            for k in range(n):
+                fmu.doStep(k * OPEN_LOOP_STEP, OPEN_LOOP_STEP)
+            fmu.terminate()
+            fmu.freeInstance()
+            walls.append(time.perf_counter() - started)
+        return {"case": "the open-loop hip swing through plant.fmu's Co-Simulation interface, no master",
+                "wall_time": stats(walls), "realtime_factor": stats([OPEN_LOOP_STOP / w for w in walls], 2)}

@@ -16,7 +16,7 @@ from typing import Any
 sys.path[0] = str(Path(__file__).resolve().parent.parent)  # the repository, not bench/ (no shadowing)
 
 from bench.cases import FMUS, ROOT, VARIANTS, closed_loop_case  # noqa: E402
-from bench.openloop import open_loop  # noqa: E402
+from bench.openloop import open_loop, plant_cs_alone  # noqa: E402
 from bench.costs import breakdown  # noqa: E402
 from bench.scaling import scaling  # noqa: E402
 from bench.timing import case_entry  # noqa: E402
@@ -42,7 +42,7 @@ def _meta(repetitions: int) -> dict[str, Any]:
             "commit": _git("rev-parse", "HEAD"), "dirty": bool(_git("status", "--porcelain", "orchestrator", "bench")),
             "host": platform.node(), "machine": platform.machine(), "cpu_count": os.cpu_count(),
             "python": platform.python_version(), "fmpy": fmpy.__version__, "numpy": numpy.__version__,
-            "repetitions": repetitions,
+            "repetitions": repetitions, "load_average_at_start": [round(v, 2) for v in os.getloadavg()],
             "fmus": {p.name: sha256_of(p) for p in sorted(FMUS.glob("*.fmu"))}, "fmu_folder": str(FMUS)}
 
 
@@ -80,10 +80,22 @@ def main(argv: list[str] | None = None) -> int:
                     closed[interface] = entry  # closed_loop.me / closed_loop.cs: the damping knee
                 else:
                     closed.setdefault(variant, {})[interface] = entry
+        for interface in ("me", "cs"):  # the stand-in always: a completed run whatever the walking trial does
+            case = closed_loop_case("damping", interface, stand_in=True)
+            print(f"closed loop {case.name}: {case.label}", flush=True)
+            closed.setdefault("stand_in", {})[interface] = case_entry(case, args.repetitions)
+        lean = closed_loop_case("damping", "cs")
+        lean.name = "damping.cs.minimal_record"
+        lean.sets = [*lean.sets, "record=[knee_angle, knee.knee_damping_cmd, knee.state]"]
+        print(f"closed loop {lean.name}: {lean.label}", flush=True)
+        closed["cs_minimal_record"] = case_entry(lean, args.repetitions)
+        closed["cs_minimal_record"]["note"] = ("as closed_loop.cs, recording only the metric signals (result.csv "
+                                               "formatting costs about 0.3 us per value)")
         results["closed_loop"] = closed
     if "open_loop" not in args.skip:
         print("open loop: FMPy simulate_fmu vs the orchestrator", flush=True)
         results["open_loop"] = open_loop(args.repetitions)
+        results["open_loop"]["plant_cs_alone"] = plant_cs_alone(args.repetitions)
         print(f"  orchestrator / FMPy median {results['open_loop']['orchestrator_over_fmpy']['median']}", flush=True)
     if "profile" not in args.skip:
         results["profile"] = {}

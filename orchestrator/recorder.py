@@ -6,11 +6,13 @@ write flushed, so a crash loses at most that last block's rows. Every value is w
 of the float (the shortest text that reads back to the same double; ``nan``, ``inf``), lines end in CRLF, as
 ``csv.writer`` writes them.
 
-Formatting floats is the costly part (about 0.5 us a value), so by default (``writer="process"``) a small
-helper process formats and writes the blocks while the run goes on (on another core); the parent keeps
-every row, waits for the helper at ``close`` and, should the helper have failed, writes the file itself.
-``writer="inline"`` formats in-process; ``writer="csv"`` (or ``ORCHESTRATOR_CSV=csv``) is the reference path:
-``csv.writer`` row by row, flushed after every row.
+Formatting floats is the costly part (0.3-0.5 us a value), so with ``writer="process"`` a small helper
+process formats and writes the blocks while the run goes on, on another core; the parent keeps every row,
+waits for the helper at ``close`` and, should the helper have failed, writes the file itself. That pays only
+when a core is free: ``writer="auto"`` (the default) takes the helper when the machine has at least two cores
+and its load average leaves one idle, else formats in-process (``writer="inline"``; several runs in parallel
+are better off that way). ``writer="csv"`` is the reference path: ``csv.writer`` row by row, flushed after
+every row. ``ORCHESTRATOR_CSV=auto|process|inline|csv`` sets the default. The file is the same either way.
 """
 
 from __future__ import annotations
@@ -47,6 +49,16 @@ with open(path, "a", newline="") as out:
 """
 
 
+def _idle_core() -> bool:
+    """At least two cores, and the load average (of the last minute) leaves one of them idle."""
+    cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return False
+    return cores >= 2 and load <= cores - 1.0
+
+
 def format_rows(block: np.ndarray) -> str:
     """The CSV lines of a block of rows (repr of every float, CRLF)."""
     return "".join(",".join(map(repr, row)) + "\r\n" for row in block.tolist())
@@ -66,7 +78,9 @@ class Recorder:
         self.width = len(names) + 1
         self.block_rows = max(1, block_rows)
         self.flush_seconds = flush_seconds
-        self.writer = writer or os.environ.get("ORCHESTRATOR_CSV", "process")
+        self.writer = writer or os.environ.get("ORCHESTRATOR_CSV", "auto").strip().lower()
+        if self.writer == "auto":
+            self.writer = "process" if _idle_core() else "inline"
         self._blocks: list[np.ndarray] = []  # written blocks
         self._block = np.empty((self.block_rows, self.width), dtype=np.float64)
         self._n = 0  # rows in the current block

@@ -1,7 +1,7 @@
 """The master's fast paths give the same result.csv, byte for byte, as the reference paths.
 
 Fast: FMI calls straight into the FMUs' C functions (orchestrator.fmi, orchestrator.cvode), CVODE's callbacks
-in C (orchestrator.native) or in Python, rows written in blocks by a helper process. Reference (ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its
+in C (orchestrator.native) or in Python, rows written in blocks (in-process or by a helper process). Reference (ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its
 CVodeSolver, csv.writer row by row. Both runs happen here, on scenarios/stand.yaml as shipped and varied so
 that events, noise, filters and delays are on the path too.
 """
@@ -9,11 +9,12 @@ that events, noise, filters and delays are on the path too.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
 
-from orchestrator import native
+from orchestrator import native, recorder
 from orchestrator.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,6 +30,11 @@ CASES = {
     "swing_cs": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation"],
     "swing_me_python_callbacks": [*SWING, *SENSORS, "stop_time=3.0"],
 }
+
+
+def _text(path: Path) -> str:
+    with path.open(newline="") as handle:
+        return handle.read()
 
 
 def _run(out: Path, sets: list[str]) -> dict:
@@ -61,8 +67,32 @@ def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
 
 def test_inline_writer_matches_helper_process(built_fmus: Path, tmp_path: Path,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
-    """The in-process block writer (the helper's fallback) writes the same file as the helper process."""
-    _run(tmp_path / "helper", ["stop_time=1.0"])
-    monkeypatch.setenv("ORCHESTRATOR_CSV", "inline")
-    _run(tmp_path / "inline", ["stop_time=1.0"])
-    assert (tmp_path / "helper" / "result.csv").read_bytes() == (tmp_path / "inline" / "result.csv").read_bytes()
+    """The in-process block writer writes the same file as the helper process, and as the helper's fallback."""
+    files = {}
+    for mode in ("process", "inline", "csv"):
+        monkeypatch.setenv("ORCHESTRATOR_CSV", mode)
+        _run(tmp_path / mode, ["stop_time=1.0"])
+        files[mode] = (tmp_path / mode / "result.csv").read_bytes()
+    monkeypatch.setenv("ORCHESTRATOR_CSV", "process")
+    monkeypatch.setattr(recorder, "_HELPER", "import sys; sys.exit(3)")  # a helper that dies: written here instead
+    _run(tmp_path / "broken", ["stop_time=1.0"])
+    files["broken helper"] = (tmp_path / "broken" / "result.csv").read_bytes()
+    assert len(set(files.values())) == 1, [m for m in files if files[m] != files["csv"]]
+
+
+@pytest.mark.parametrize("mode", ["inline", "process"])
+def test_rows_reach_the_file_as_the_run_goes(mode: str, tmp_path: Path) -> None:
+    """A full block is written (and flushed) at once, the rest at close; the rows stay in memory too."""
+    path = tmp_path / "result.csv"
+    rec = recorder.Recorder(path, ["a", "b"], block_rows=2, flush_seconds=3600.0, writer=mode)
+    rec.sample(0.0, [1.0, 0.1])
+    rec.sample(0.005, [float("nan"), -0.0])
+    rec.sample(0.01, [float("inf"), 2.5])
+    expected = "time,a,b\r\n0.0,1.0,0.1\r\n0.005,nan,-0.0\r\n"
+    deadline = time.monotonic() + 10.0  # the helper process writes asynchronously
+    while _text(path) != expected and mode == "process" and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _text(path) == expected
+    rec.close()
+    assert _text(path) == expected + "0.01,inf,2.5\r\n"
+    assert rec.arrays()["b"].tolist()[2] == 2.5 and rec.rows == 3
