@@ -81,7 +81,7 @@ POWERED_CASES = [
          ramp(50 * DEG - 1e-7, -TINY, 2, tube_force=0.0, tube_moment=0.0)),
     Case("T45 velocity", 4, 5, ramp(60 * DEG, -TINY, 2, tube_force=0.0, tube_moment=0.0),
          ramp(60 * DEG, 0.0, 2, tube_force=0.0, tube_moment=0.0)),
-    Case("T51 moment", 5, 1, moments([0.0, -0.05 * MASS - 1e-6]), moments([0.0, -0.05 * MASS + 1e-6])),
+    Case("T51 moment", 5, 1, moments([0.0, -0.1 * MASS - 1e-6]), moments([0.0, -0.1 * MASS + 1e-6])),
 ]
 POWERED_UNFILTERED = {**UNFILTERED, "moment_filter_frequency": 1e6, "moment_rate_filter_frequency": 1e6}
 

@@ -2,7 +2,8 @@
  * Each doStep samples the inputs at its start, updates the estimates and the FSM (at most one
  * transition per sample) and outputs the current of the new state, held by the master over the
  * step. The transitions follow the normalized tube moment through stance (heel load, forefoot
- * load, push-off unloading) and the knee angle in swing. */
+ * load, push-off unloading), pre-filtered like its rate (an end-stop impact spike must not fire T12 in
+ * the air), and the knee angle in swing. */
 #include <math.h>
 
 #include "fmu_glue.h"
@@ -28,7 +29,7 @@ static double current_command(const FmuInstance *inst, int state) {
 
 static int next_state(const FmuInstance *inst, const char **rule) {
     const ModelState *m = &inst->s.m;
-    double moment = P(tube_moment) / P(body_mass);
+    double moment = m->moment.value; /* pre-filtered (moment_filter_frequency) normalized tube moment */
     switch (m->fsm_state) {
     case 1:
         if (moment > P(t12_moment)) {

@@ -30,7 +30,7 @@ variables:
   - {name: velocity_filter_frequency, causality: parameter, variability: tunable, unit: Hz, start: 5, min: 1.0e-3,
      description: Cut-off of the first-order low-pass on the differenced knee angle}
   - {name: moment_filter_frequency, causality: parameter, variability: tunable, unit: Hz, start: 15, min: 1.0e-3,
-     description: Cut-off of the first-order low-pass on the normalized tube moment before differencing}
+     description: "Cut-off of the first-order pre-filter on the normalized tube moment; the moment thresholds (T12, T23, T34, T51) and the differencing use the filtered moment"}
   - {name: moment_rate_filter_frequency, causality: parameter, variability: tunable, unit: Hz, start: 5,
      min: 1.0e-3, description: Cut-off of the first-order low-pass on the differenced tube moment}
   - {name: current_max, causality: parameter, variability: tunable, unit: A, start: 6.4, min: 0,
@@ -67,5 +67,5 @@ variables:
      description: "T45 (swing flexion to extension): knee angle above this ..."}
   - {name: t45_velocity, causality: parameter, variability: tunable, unit: rad/s, start: 0,
      description: "T45: ... and knee velocity estimate below this (flexion peak passed)"}
-  - {name: t51_moment, causality: parameter, variability: tunable, unit: N.m/kg, start: -0.05,
-     description: "T51 (swing extension to early stance): tube moment per body mass below this (heel load)"}
+  - {name: t51_moment, causality: parameter, variability: tunable, unit: N.m/kg, start: -0.1,
+     description: "T51 (swing extension to early stance): tube moment per body mass below this (heel load; -0.1 of the [S] list: -0.05 lies within the -0.01..-0.04 of free swing and fires on a toe scuff)"}
