@@ -168,7 +168,8 @@ def breakdown(case: Case) -> dict[str, Any]:
     parts = {
         "plant_rhs": rhs,
         "event_indicators": roots,
-        "integrator": max(me_advance - rhs - roots, 0.0) if me_advance else 0.0,
+        # event rows (read + row) happen inside advance but belong to plant_io and recording
+        "integrator": max(me_advance - rhs - roots - _cum(raw, m.Master._event_row), 0.0) if me_advance else 0.0,
         "plant_cs_doStep": _cum(raw, p.CsPlant.advance),
         "plant_io": _cum(raw, m.Master._read_plant) + _cum(raw, p.MePlant.set_inputs)
         + _cum(raw, p.CsPlant.set_inputs) + _cum(raw, m.Master._plant_inputs),
@@ -179,7 +180,9 @@ def breakdown(case: Case) -> dict[str, Any]:
         "setup_shutdown": _cum(raw, m.Master._build) + _cum(raw, m.Master._initialize) + _cum(raw, m.Master._shutdown),
     }
     # indicator checks inside advance were counted twice (advance and event_indicators)
-    parts["master_other"] = max(total - sum(parts.values()), 0.0)
+    parts["master_other"] = max(total - sum(parts.values()) + _cum(raw, m.Master._event_row)
+                                - _cum_from(raw, m.Master._read_plant, m.Master._event_row)
+                                - _cum_from(raw, m.Master._row, m.Master._event_row), 0.0)
     simulated = result.end_time - plan.scenario.start_time
     out: dict[str, Any] = {
         "scenario": case.label,

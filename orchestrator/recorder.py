@@ -60,8 +60,23 @@ def _idle_core() -> bool:
 
 
 def format_rows(block: np.ndarray) -> str:
-    """The CSV lines of a block of rows (repr of every float, CRLF)."""
-    return "".join(",".join(map(repr, row)) + "\r\n" for row in block.tolist())
+    """The CSV lines of a block of rows (repr of every float, CRLF).
+
+    A cell bit-identical to the one above it reuses that cell's text, so ``repr`` (the cost) runs only on the
+    values that changed from one row to the next."""
+    n, m = block.shape
+    if n == 0:
+        return ""
+    block = np.ascontiguousarray(block, dtype=np.float64)
+    bits = block.view(np.int64)  # bit patterns: -0.0 and 0.0 differ, as their texts do
+    changed = np.ones((n, m), dtype=bool)
+    np.not_equal(bits[1:], bits[:-1], out=changed[1:])
+    texts = np.array([*map(repr, block[changed].tolist()), ""], dtype=object)
+    position = np.cumsum(changed.ravel()).reshape(n, m) - 1  # of each changed cell in texts
+    source_row = np.where(changed, np.arange(n)[:, None], 0)
+    np.maximum.accumulate(source_row, axis=0, out=source_row)  # the row each cell's text comes from
+    cells = texts[position[source_row, np.arange(m)]]
+    return "\r\n".join([",".join(row) for row in cells.tolist()]) + "\r\n"
 
 
 def _legacy_cell(v: Any) -> Any:

@@ -96,3 +96,19 @@ def test_rows_reach_the_file_as_the_run_goes(mode: str, tmp_path: Path) -> None:
     rec.close()
     assert _text(path) == expected + "0.01,inf,2.5\r\n"
     assert rec.arrays()["b"].tolist()[2] == 2.5 and rec.rows == 3
+
+
+def test_block_formatter_writes_what_repr_writes() -> None:
+    """format_rows (texts reused down a column) against repr cell by cell, on awkward values."""
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    pool = np.array([0.0, -0.0, 1.0, np.nan, -np.nan, np.inf, -np.inf, 0.1, 1e-300, 5e-324,
+                     1.7976931348623157e308, 123456.789])
+    for _ in range(100):
+        n, m = int(rng.integers(1, 40)), int(rng.integers(1, 12))
+        block = rng.choice(pool, (n, m))
+        fresh = rng.random((n, m)) < 0.5
+        block[fresh] = rng.standard_normal(int(fresh.sum())) * 10.0 ** rng.integers(-12, 12, int(fresh.sum()))
+        expected = "".join(",".join(repr(v) for v in row) + "\r\n" for row in block.tolist())
+        assert recorder.format_rows(block) == expected

@@ -1,0 +1,74 @@
+"""Prints the README's Performance table from bench/results.json: ``python bench/table.py [results.json]``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _rtf(entry: dict[str, Any]) -> str:
+    r = entry["realtime_factor"]
+    return f"{r['median']:.1f}× ({r['min']:.1f}–{r['max']:.1f})"
+
+
+def _case(entry: dict[str, Any]) -> str:
+    scenario = entry["scenario"].split(" --set plant.interface=")[0]
+    extra = [a for a in entry["scenario"].split(" --")[1:] if not a.startswith(("set plant.interface", "set report"))]
+    name = scenario + ("".join(f" --{a}" for a in extra) if extra else "")
+    status = "/".join(entry["status"])
+    return f"`{name}` ({status} at {entry['simulated_time']:.1f} s)" if status != "completed" else f"`{name}`"
+
+
+def table(results: dict[str, Any]) -> str:
+    closed = results["closed_loop"]
+    rows = ["| case | plant as Model Exchange | plant as Co-Simulation |", "|---|---|---|"]
+    for label, node in (("damping knee (closed_loop.me / .cs)", closed),
+                        ("socket (closed_loop.socket)", closed["socket"]),
+                        ("powered knee (closed_loop.powered)", closed["powered"]),
+                        ("stand-in, always stand.yaml (closed_loop.stand_in)", closed["stand_in"])):
+        rows.append(f"| {label}: {_case(node['me'])} | {_rtf(node['me'])} | {_rtf(node['cs'])} |")
+    lean = closed["cs_minimal_record"]
+    rows.append(f"| damping, CS, only 15 columns recorded (closed_loop.cs_minimal_record) | | {_rtf(lean)} |")
+    o = results["open_loop"]
+    lines = ["Real-time factors (simulated / wall time of the master), median (min–max) of "
+             f"{results['meta']['repetitions']} runs:", "", *rows, "",
+             "| open loop: plant.fmu alone, ME, 10 s hip swing | wall time | real-time factor |", "|---|---|---|",
+             f"| FMPy `simulate_fmu` | {o['fmpy_wall_time']['median']:.3f} s | "
+             f"{o['fmpy_realtime_factor']['median']:.0f}× |",
+             f"| orchestrator | {o['orchestrator_wall_time']['median']:.3f} s | "
+             f"{o['orchestrator_realtime_factor']['median']:.0f}× |",
+             f"| **orchestrator / FMPy** (open_loop.orchestrator_over_fmpy) | "
+             f"**{o['orchestrator_over_fmpy']['median']:.2f}** (min {o['orchestrator_over_fmpy']['min']:.2f}) | |",
+             f"| plant's CS interface alone, no master (open_loop.plant_cs_alone) | "
+             f"{o['plant_cs_alone']['wall_time']['median']:.3f} s | "
+             f"{o['plant_cs_alone']['realtime_factor']['median']:.0f}× |"]
+    if "profile" in results:
+        lines += ["", "| profile (share of the master's time) | " + " | ".join(results["profile"]) + " |",
+                  "|---|" + "---|" * len(results["profile"])]
+        cats = list(next(iter(results["profile"].values()))["share"])
+        for cat in cats:
+            cells = [f"{100 * p['share'][cat]:.0f} %" for p in results["profile"].values()]
+            if any(c != "0 %" for c in cells):
+                lines.append(f"| {cat} | " + " | ".join(cells) + " |")
+        me = results["profile"].get("me", {})
+        cs = results["profile"].get("cs", {})
+        lines.append(f"| RHS evaluations per simulated s | {me.get('rhs_per_simulated_s', '')} "
+                     f"({me.get('rhs_callback_us', '')} µs each) | {cs.get('rhs_per_simulated_s', '')} |")
+    if "scaling" in results:
+        s = results["scaling"]
+        lines += ["", f"Scaling, {s['runs']} independent runs of closed_loop.me: 1 worker "
+                  f"{s['workers_1']['runs_per_s']:.2f} runs/s, 2 workers {s['workers_2']['runs_per_s']:.2f} runs/s "
+                  f"(×{s['workers_2']['speedup_vs_1']:.2f})."]
+    meta = results["meta"]
+    lines += ["", f"Measured {meta['date']} at {meta['commit'][:7]} on {meta['cpu_count']} cores, load average "
+              f"{meta['load_average_at_start'][0]:.1f} at the start (a shared machine: other runs slow every number)."]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "bench" / "results.json"
+    print(table(json.loads(path.read_text())))
