@@ -1,8 +1,8 @@
-"""The benchmark cases: which scenario every number comes from.
+"""The benchmark cases: which scenario every number comes from (see bench/README.md).
 
 Closed loop: the 40 s walking trials ``scenarios/walk_40s_{damping,socket,powered}.yaml`` when they exist;
-until then stand-ins on ``scenarios/stand.yaml`` (the damping knee; the socket enabled; the powered knee),
-each with the plant as Model Exchange and as Co-Simulation. Open loop: the plant alone, its inputs held
+until then walking stand-ins (``WALKING_STAND_IN``) or stand-ins on ``scenarios/stand.yaml`` (the damping knee;
+the socket enabled; the powered knee), each with the plant as Model Exchange and as Co-Simulation. Open loop: the plant alone, its inputs held
 constant (no controller), a hip swing that drops onto the ground (see ``open_loop_scenario``).
 """
 
@@ -22,6 +22,11 @@ KNEE_FMU = {"damping": "damping_knee.fmu", "socket": "damping_knee.fmu", "powere
 INTERFACES = {"me": "model_exchange", "cs": "co_simulation"}
 VARIANTS = ("damping", "socket", "powered")
 
+# a walking scenario that stands in for a missing 40 s trial (before the stand.yaml stand-in)
+WALKING_STAND_IN: dict[str, tuple[str, list[str]]] = {
+    "powered": ("walk_powered.yaml", []),
+    "socket": ("walk_40s_damping.yaml", ["plant.parameters.socket.enabled=true"]),
+}
 # stand-ins on stand.yaml while the walking trial does not exist
 STAND_IN: dict[str, tuple[list[str], list[str]]] = {
     "damping": ([], []),
@@ -63,6 +68,12 @@ def closed_loop_case(variant: str, interface: str, stand_in: bool = False) -> Ca
         if problem is None:
             return Case(f"{variant}.{interface}", walk, sets, [], walking=True)
         note = f"{walk.relative_to(ROOT)} exists but does not validate yet: {problem}"
+    other_file, other_sets = WALKING_STAND_IN.get(variant, ("-", []))
+    other = SCENARIOS / other_file
+    if other.is_file() and _problem(other, sets + other_sets) is None:
+        return Case(f"{variant}.{interface}", other, sets + other_sets, [], walking=False,
+                    note=f"{note}; the walking scenario {other.relative_to(ROOT)} "
+                         f"{' '.join(other_sets)} stands in".replace("  ", " "))
     extra_sets, controllers = STAND_IN[variant]
     return Case(f"{variant}.{interface}", SCENARIOS / "stand.yaml", sets + extra_sets, controllers, note=note)
 

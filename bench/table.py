@@ -16,9 +16,10 @@ def _rtf(entry: dict[str, Any]) -> str:
 
 
 def _case(entry: dict[str, Any]) -> str:
-    scenario = entry["scenario"].split(" --set plant.interface=")[0]
+    scenario = entry["scenario"].split(" --set plant.interface=")[0].replace(str(ROOT) + "/", "")
     extra = [a for a in entry["scenario"].split(" --")[1:] if not a.startswith(("set plant.interface", "set report"))]
     name = scenario + ("".join(f" --{a}" for a in extra) if extra else "")
+    name = name.replace(str(ROOT) + "/", "")
     status = "/".join(entry["status"])
     return f"`{name}` ({status} at {entry['simulated_time']:.1f} s)" if status != "completed" else f"`{name}`"
 
