@@ -134,6 +134,14 @@ def _cache_dirs() -> list[Path]:
     return dirs
 
 
+def _private(folder: Path) -> bool:
+    """Ours and not writable by others: a shared library is loaded from here."""
+    if not hasattr(os, "getuid"):
+        return True
+    info = folder.stat()
+    return info.st_uid == os.getuid() and not info.st_mode & 0o022
+
+
 def _compile(target: Path) -> bool:
     compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if compiler is None:
@@ -163,6 +171,9 @@ def library() -> ctypes.CDLL | None:
     for folder in _cache_dirs():
         target = folder / f"cvode_callbacks_{key}.so"
         try:
+            folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+            if not _private(folder):
+                continue
             if not target.is_file() and not _compile(target):
                 continue
             lib = ctypes.CDLL(str(target))
