@@ -25,6 +25,7 @@ typedef struct {
     double trunk_lean_walk;       /* theta_t reference while walking (rad) */
     double trunk_stiffness_walk, trunk_stiffness_stand, trunk_damping_walk, trunk_damping_stand;
     double reference_zeta, reference_delay_fraction, reference_delay_stand;
+    double reference_delay_cycle_ref; /* cycle time below which t_d shrinks faster than t_cyc (0: off) */
     double foot_clearance;        /* height the residual foot must clear before a new heel strike (m) */
     double strike_force;          /* residual ground force that makes a heel strike (N) */
     int trunk_inverse;            /* trunk rotation joint follows its reference (inverse mode) */

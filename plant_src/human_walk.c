@@ -128,6 +128,10 @@ void human_walk_action(const HumanParams *hp, const HumanWalkState *s, double t,
 
     /* eq. 1: 4 zeta^2 q_rr = qdd_r t_d^2 + 4 zeta^2 qd_r t_d + 4 zeta^2 q_r */
     delay = s->top == HUMAN_WALK ? hp->reference_delay_fraction * s->cycle_time_estimate : hp->reference_delay_stand;
+    /* the passive knee's swing takes about the same time at any cadence: at short cycles the hip swings
+       (and the knee extends) earlier in the cycle, so that the knee is straight before the heel strikes */
+    if (s->top == HUMAN_WALK && s->cycle_time_estimate < hp->reference_delay_cycle_ref)
+        delay *= s->cycle_time_estimate / hp->reference_delay_cycle_ref;
     gain = 4.0 * hp->reference_zeta * hp->reference_zeta / (delay * delay);
     dxh[XH_TRUNK] = xh[XH_TRUNK_RATE];
     dxh[XH_TRUNK_RATE] = gain * (human_rough_trunk(hp, s) - xh[XH_TRUNK] - delay * xh[XH_TRUNK_RATE]);
@@ -232,7 +236,10 @@ static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, doubl
     s->last_strike_time = t;
     s->last_strike_x = heel_x;
     s->residual_strikes++;
-    s->cycle_time_estimate = s->stride_estimate / (speed > 0.1 ? speed : 0.1);
+    /* t~_cyc from v_target, the mean intended speed of the last two strikes (as for eq. 2): a step of v_i
+       then shortens the template, the filter and the SLIP period over two strides instead of at once,
+       while the body speed follows only over several strides */
+    s->cycle_time_estimate = s->stride_estimate / (s->speed_target > 0.1 ? s->speed_target : (speed > 0.1 ? speed : 0.1));
     set_slip(hp, s);
 }
 

@@ -73,6 +73,7 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->reference_zeta = r[VR_human_reference_zeta];
     h->reference_delay_fraction = r[VR_human_reference_delay_fraction];
     h->reference_delay_stand = r[VR_human_reference_delay_stand];
+    h->reference_delay_cycle_ref = r[VR_human_reference_delay_cycle_ref];
     h->foot_clearance = r[VR_human_foot_clearance];
     h->strike_force = r[VR_human_strike_force];
     h->trunk_inverse = p->mode[J_TRUNK_ROT] == MODE_INVERSE;

@@ -71,7 +71,7 @@ variables:
   - {name: ground.damping, type: Real, causality: parameter, variability: fixed, start: 20000.0, description: ground damping D, unit: N.s/m1.5, min: 0}
   - {name: ground.friction, type: Real, causality: parameter, variability: fixed, start: 0.5, description: ground friction coefficient mu, unit: '1', min: 0}
   - {name: knee.device, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'knee device: 0 none (free joint with end stops), 1 variable damper, 2 powered drive train', min: 0, max: 2}
-  - {name: knee.spring_stiffness, type: Real, causality: parameter, variability: fixed, start: 1, description: 'damper knee: parallel spring k_k', unit: N.m/rad, min: 0}
+  - {name: knee.spring_stiffness, type: Real, causality: parameter, variability: fixed, start: 2, description: 'damper knee: parallel spring k_k ([S] 2, the default: with the paper''s 1 the gait falls at 1.4 m/s)', unit: N.m/rad, min: 0}
   - {name: knee.viscous_damping, type: Real, causality: parameter, variability: fixed, start: 0.2, description: 'damper knee: viscous friction c_k', unit: N.m.s/rad, min: 0}
   - {name: knee.stiction_torque, type: Real, causality: parameter, variability: fixed, start: 0.1, description: 'damper knee: stiction amplitude (T_stic = a tanh(qd/v))', unit: N.m, min: 0}
   - {name: knee.stiction_velocity, type: Real, causality: parameter, variability: fixed, start: 0.01, description: 'damper knee: stiction velocity scale v (tanh(100 qd))', unit: rad/s, min: 0}
@@ -129,6 +129,7 @@ variables:
   - {name: human.reference.zeta, type: Real, causality: parameter, variability: fixed, start: 0.7071067811865476, unit: '1', min: 0.01, description: 'damping ratio of the smoothing filter (eq. 1)'}
   - {name: human.reference.delay_fraction, type: Real, causality: parameter, variability: fixed, start: 0.1, unit: '1', min: 1.0e-3, description: 'smoothing filter delay t_d over the estimated cycle time while walking'}
   - {name: human.reference.delay_stand, type: Real, causality: parameter, variability: fixed, start: 0.2, unit: s, min: 1.0e-3, description: 'smoothing filter delay t_d while standing'}
+  - {name: human.reference.delay_cycle_ref, type: Real, causality: parameter, variability: fixed, start: 1.15, unit: s, min: 0, description: 'estimated cycle times shorter than this shorten the walking filter delay further, t_d = delay_fraction t_cyc min(1, t_cyc / this) (the passive knee swing does not get faster with the cadence; 0: t_d = delay_fraction t_cyc as in the paper)'}
   - {name: human.foot_clearance, type: Real, causality: parameter, variability: fixed, start: 0.01, unit: m, min: 0, description: 'height the residual foot must clear (its lowest point) before its next heel strike counts'}
   - {name: human.strike_force, type: Real, causality: parameter, variability: fixed, start: 36.8, unit: N, min: 0, description: 'ground force on the residual heel that makes a heel strike (the F_n > 0 of Fig. 3; 0.05 body weights, as the prosthesis FSM''s T51, so that a toe brushing the ground in swing is no heel strike)'}
   - {name: human.support, type: Integer, causality: parameter, variability: fixed, start: 1, description: 'stand-in support: 1 = half the weight up, trunk and hip held at zero, forward motion braked', min: 0, max: 1}

@@ -49,7 +49,7 @@ def test_damping_fsm_cycles_through_the_five_states_with_the_documented_commands
     angle = result["knee_angle"]
     expected = np.select(
         [result["state"] == 1, result["state"] == 2, result["state"] == 3, result["state"] == 4],
-        [10.0, 10.0, 0.0, 50.0 * np.maximum(angle - 60 * DEG, 0.0) ** 2],
+        [20.0, 20.0, 0.0, 50.0 * np.maximum(angle - 60 * DEG, 0.0) ** 2],
         200.0 * np.maximum(15 * DEG - angle, 0.0) ** 2,
     )
     np.testing.assert_allclose(result["knee_damping_cmd"], expected, rtol=1e-12, atol=1e-12)

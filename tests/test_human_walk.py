@@ -142,12 +142,28 @@ def test_walk_and_stop_follow_the_state_machine_and_end_standing_still(tmp_path:
     assert np.all(data["contact.heel.normal_force"][end] + data["contact.ball.normal_force"][end] > 100.0)
 
 
-def test_steady_walking_at_0_8_for_30_s(tmp_path: Path) -> None:
-    summary, data = run(walk_scenario(tmp_path, "walk08", 0.8, 31.0), tmp_path / "out")
+@pytest.mark.parametrize("speed, strides", [(0.8, 18), (1.4, 25)])
+def test_steady_walking_for_30_s(tmp_path: Path, speed: float, strides: int) -> None:
+    summary, data = run(walk_scenario(tmp_path, f"walk{speed}", speed, 31.0), tmp_path / "out")
     assert summary["status"] == "completed", summary["reason"]
     strikes = heel_strikes(data)
-    assert len(strikes) >= 18
-    assert stride_speed_after(data, strikes, skip=5) == pytest.approx(0.8, rel=0.05)
+    assert len(strikes) >= strides
+    assert stride_speed_after(data, strikes, skip=5) == pytest.approx(speed, rel=0.05)
+
+
+def test_the_40_s_trial_completes_tracks_each_speed_and_ends_standing(tmp_path: Path) -> None:
+    """scenarios/walk_40s_damping.yaml as shipped: steps and ramps 1.1 -> 1.4 -> 0.8 -> 1.0, stop at 40 s."""
+    from conftest import ROOT
+
+    product_fmu("plant"), product_fmu("damping_knee")
+    summary, data = run(ROOT / "scenarios" / "walk_40s_damping.yaml", tmp_path / "out")
+    assert summary["status"] == "completed", summary["reason"]
+    for key, metrics in summary["metrics"].items():  # steady strides at each constant intended speed
+        assert metrics["mean_speed_mps"] == pytest.approx(float(key), rel=0.05), key
+    assert {"1.10", "1.40", "0.80"} <= set(summary["metrics"])
+    end = data["time"] > 44.0  # stopped at the residual heel strike after 40 s, still settling
+    assert np.all(data["human_state"][end] == 0)
+    assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.2 and np.all(data["hip_y"][end] > 0.88)
 
 
 def test_model_exchange_and_co_simulation_walk_alike(tmp_path: Path) -> None:

@@ -54,10 +54,10 @@ variables:
      description: "T45 (swing flexion to extension): knee velocity estimate below this"}
   - {name: t51_force, causality: parameter, variability: tunable, unit: N/N, start: 0.05,
      description: "T51 (swing extension to early stance): tube force per body weight above this"}
-  - {name: damping_early_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 10, min: 0,
-     description: "Damping command in state 1 ([S]: 20)"}
-  - {name: damping_mid_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 10, min: 0,
-     description: "Damping command in state 2 ([S]: 20)"}
+  - {name: damping_early_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 20, min: 0,
+     description: "Damping command in state 1 (paper 10; [S] 20, the default: with 10 and k_k = 2 the stance knee flexes past 20 deg at 1.1 m/s)"}
+  - {name: damping_mid_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 20, min: 0,
+     description: "Damping command in state 2 (paper 10; [S] 20, the default, as state 1)"}
   - {name: damping_late_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 0, min: 0,
      description: Damping command in state 3}
   - {name: swing_flexion_gain, causality: parameter, variability: tunable, unit: N.m.s2/rad4, start: 50, min: 0,
