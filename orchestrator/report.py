@@ -1,7 +1,8 @@
 """report.png: the panels of the reduced-order paper's Fig. 8 that the recorded variables allow.
 
-Stick-figure frames (hip, trunk, thigh, shank, foot), forward speed against the intended speed, joint angles,
-forces, torques, and controller/human states. A panel is drawn only when its signals were recorded; when no
+Stick-figure frames at 10 Hz (hip, trunk, thigh, shank, foot) with the hip, heel and toe traces and the SLIP
+intact leg, forward speed and v_cyc against the intended speed, joint angles with the hip's rough and smooth
+references, forces, torques, and controller/human states. A panel is drawn only when its signals were recorded; when no
 panel applies, the first recorded signals are plotted over time.
 """
 
@@ -23,7 +24,7 @@ def _has(data: dict[str, np.ndarray], *names: str) -> bool:
     return all(name in data and data[name].size > 1 for name in names)
 
 
-def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25, span: float = 4.0) -> None:
+def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], rate: float = 10.0, span: float = 4.0) -> None:
     """Frames over the whole run, or, when the hip travels more than ``span`` metres, over a window in the
     middle of the run in which it travels about that far (so the figure keeps its proportions)."""
     time = data["time"]
@@ -34,7 +35,12 @@ def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25, s
         first = int(np.searchsorted(x, x[middle] - span / 2)) if np.all(np.diff(x) >= -1e-3) else middle
         last = min(len(time) - 1, int(np.searchsorted(x, x[middle] + span / 2)))
         first = max(0, min(first, last - 1))
-    indices = np.linspace(first, last, min(frames, last - first + 1)).astype(int)
+    frame_times = np.arange(time[first], time[last] + 1e-9, 1.0 / rate)
+    indices = np.unique(np.clip(np.searchsorted(time, frame_times), first, last))
+    window = slice(first, last + 1)
+    for trace in ("hip", "heel", "ball"):
+        if _has(data, f"{trace}_x", f"{trace}_y"):
+            ax.plot(data[f"{trace}_x"][window], data[f"{trace}_y"][window], color="0.6", lw=0.6)
     for i in indices:
         hx, hy = data["hip_x"][i], data["hip_y"][i]
         th, tk = data["hip_angle"][i], data["knee_angle"][i]
@@ -46,6 +52,8 @@ def _stick_figure(ax: plt.Axes, data: dict[str, np.ndarray], frames: int = 25, s
         xs, ys = [top[0], hx, knee[0], ankle[0]], [top[1], hy, knee[1], ankle[1]]
         color = plt.cm.viridis((i - first) / max(1, last - first))
         ax.plot(xs, ys, "-", color=color, lw=1)
+        if _has(data, "slip_foot_x", "slip_force") and data["slip_force"][i] > 0.0:  # the intact leg in stance
+            ax.plot([hx, data["slip_foot_x"][i]], [hy, 0.0], ":", color=color, lw=1)
         if _has(data, "heel_x", "heel_y", "ball_x", "ball_y"):
             ax.plot([ankle[0], data["heel_x"][i], data["ball_x"][i], ankle[0]],
                     [ankle[1], data["heel_y"][i], data["ball_y"][i], ankle[1]], "-", color=color, lw=1)
@@ -86,6 +94,8 @@ def write_report(path: Path, data: dict[str, np.ndarray], title: str) -> list[st
     if _has(data, "hip_x"):
         def speed_panel(ax: plt.Axes) -> None:
             ax.plot(data["time"], _speed(data), label="forward speed (0.5 s mean)", lw=1)
+            if "v_cyc" in data:
+                ax.step(data["time"], data["v_cyc"], where="post", label="v_cyc (per stride)", lw=1)
             if "speed_cmd" in data:
                 ax.plot(data["time"], data["speed_cmd"], "--", label="speed_cmd", lw=1)
             ax.set_ylabel("m/s")
@@ -94,7 +104,8 @@ def write_report(path: Path, data: dict[str, np.ndarray], title: str) -> list[st
             ax.grid(alpha=0.3)
         panels.append(("speed", speed_panel))
     groups = [
-        ("joint angles", ["knee_angle", "hip_angle", "ankle_angle", "trunk_angle"], 180.0 / math.pi, "deg"),
+        ("joint angles", ["knee_angle", "hip_angle", "hip_ref_rough", "human.hip_ref", "ankle_angle", "trunk_angle"],
+         180.0 / math.pi, "deg"),
         ("forces", ["grf_x", "grf_y", "slip_force_x", "slip_force_y", "tube_force"], 1.0, "N"),
         ("torques", ["knee_torque", "ankle_torque", "damper_torque", "actuator_torque", "tube_moment"], 1.0, "N·m"),
     ]

@@ -225,6 +225,7 @@ static void write_outputs(FmuInstance *inst, const double dx[NX], const PlantOut
     inst->s.i[VR_human_state] = o->human_state;
     r[VR_hip_ref_rough] = o->hip_ref_rough;
     r[VR_slip_force] = o->slip_force;
+    r[VR_slip_foot_x] = m->human.x_foot_intact;
     r[VR_stride_length] = m->human.stride_length;
     r[VR_stride_time] = m->human.stride_time;
     r[VR_v_cyc] = m->human.cycle_speed;

@@ -314,6 +314,7 @@ variables:
   - {name: human_state, type: Integer, causality: output, description: 'human controller state: 0 Stand, else 100 + 10 r + i with residual r (1 ReStepStart, 2 ReStepCycle, 3 ReStepStop) and intact i (1 HeSwing, 2 HeStance, 4 DoSupport); 0 also for the stand-in', variability: discrete}
   - {name: hip_ref_rough, type: Real, causality: output, unit: rad, description: 'rough absolute hip angle reference theta_hrr (the stitched templates of Fig. 4)'}
   - {name: slip_force, type: Real, causality: output, unit: N, description: 'SLIP leg force F_p along the leg, positive when compressed (0 outside intact stance)'}
+  - {name: slip_foot_x, type: Real, causality: output, variability: discrete, unit: m, description: 'SLIP floor coordinate x_p0: where the intact foot stands (set at each intact touchdown)'}
   - {name: stride_length, type: Real, causality: output, variability: discrete, unit: m, description: 'length of the last residual stride (heel to heel)'}
   - {name: stride_time, type: Real, causality: output, variability: discrete, unit: s, description: 'duration of the last residual stride'}
   - {name: v_cyc, type: Real, causality: output, variability: discrete, unit: m/s, description: 'mean speed of the last stride, updated at each heel strike of either leg'}
