@@ -62,5 +62,9 @@ demo: fmus
 bench: fmus
 	$(PY) bench/run.py --out bench/results.json
 
+# The paper's case studies, run and compared with its numbers: results/validation/report.md.
+validate: fmus
+	$(PY) validation/run.py --out results/validation
+
 clean:
 	rm -rf build fmus/*.fmu results
