@@ -68,7 +68,7 @@ def stride_speed_after(data: dict[str, np.ndarray], strikes: np.ndarray, skip: i
 @pytest.fixture(scope="module")
 def walk_1_1(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict[str, np.ndarray]]:
     tmp = tmp_path_factory.mktemp("walk11")
-    return run(walk_scenario(tmp, "walk11", 1.1, 20.0), tmp / "out")
+    return run(walk_scenario(tmp, "walk11", 1.1, 31.0), tmp / "out")
 
 
 def test_walking_at_1_1_tracks_the_intended_speed(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
