@@ -25,10 +25,9 @@ intent:
     - {at: 1.0, value: true}
     - {at: 40.0, value: false}
   speed_cmd:
-    - {at: 0.0, value: 1.1}
+    - {at: 0.0, value: 1.1}              # 1.1 m/s for 9 s
     - {at: 10.0, value: 1.25}            # step up
-    - {ramp: [14.0, 17.0], value: 1.4}   # ramp up
-    - {ramp: [23.0, 29.0], value: 0.8}   # ramp down
-    - {at: 35.0, value: 1.0}             # step up
+    - {ramp: [12.0, 15.0], value: 1.4}   # ramp up; 1.4 m/s for 9 s
+    - {ramp: [24.0, 30.0], value: 0.8}   # ramp down; 0.8 m/s for 10 s, then stop
 stop_time: 45.0
 seed: 1

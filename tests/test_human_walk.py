@@ -152,7 +152,7 @@ def test_steady_walking_for_30_s(tmp_path: Path, speed: float, strides: int) -> 
 
 
 def test_the_40_s_trial_completes_tracks_each_speed_and_ends_standing(tmp_path: Path) -> None:
-    """scenarios/walk_40s_damping.yaml as shipped: steps and ramps 1.1 -> 1.4 -> 0.8 -> 1.0, stop at 40 s."""
+    """scenarios/walk_40s_damping.yaml as shipped: steps and ramps 1.1 -> 1.4 -> 0.8, stop at 40 s."""
     from conftest import ROOT
 
     product_fmu("plant"), product_fmu("damping_knee")
@@ -161,6 +161,12 @@ def test_the_40_s_trial_completes_tracks_each_speed_and_ends_standing(tmp_path: 
     for key, metrics in summary["metrics"].items():  # steady strides at each constant intended speed
         assert metrics["mean_speed_mps"] == pytest.approx(float(key), rel=0.05), key
     assert {"1.10", "1.40", "0.80"} <= set(summary["metrics"])
+    # after 5 strides at a constant intended speed (1.1 m/s from 1 s, 1.4 m/s from 15 s, 0.8 m/s from 30 s)
+    strikes = heel_strikes(data)
+    for speed, start, end in ((1.1, 1.0, 10.0), (1.4, 15.0, 24.0), (0.8, 30.0, 40.0)):
+        held = strikes[(strikes > start) & (strikes <= end)]
+        assert len(held) >= 7, speed
+        assert stride_speed_after(data, held, skip=5) == pytest.approx(speed, rel=0.05), speed
     end = data["time"] > 44.0  # stopped at the residual heel strike after 40 s, still settling
     assert np.all(data["human_state"][end] == 0)
     assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.2 and np.all(data["hip_y"][end] > 0.88)
