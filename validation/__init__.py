@@ -1,0 +1,1 @@
+"""Validation of the toolkit against the reduced-order paper's results (REFERENCE.md section 6)."""

@@ -1,0 +1,156 @@
+"""make validate: run the paper's case studies and write results/validation/report.md with its figures.
+
+python validation/run.py --out results/validation [--workers 2] [--reuse]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from validation import analysis as A  # noqa: E402
+from validation.cases import (DELAYS, ENCODER_BITS, NOISE_LEVELS, ROOT, SPEEDS, Outcome,  # noqa: E402
+                              all_cases, run_all)
+from validation.report import render_report, render_table  # noqa: E402
+
+
+def speed_plot(path: Path, sums: dict[float, dict]) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    vs = [v for v in SPEEDS if A.speed_metrics(sums[v], v)]
+    ms = [A.speed_metrics(sums[v], v) for v in vs]
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax[0].plot(vs, [100 * m["stance_fraction_residual"] for m in ms], "o-", label="residual")
+    ax[0].plot(vs, [100 * m["stance_fraction_intact"] for m in ms], "s-", label="intact")
+    ax[0].plot(vs, [100 * m["double_support_fraction"] for m in ms], "^-", label="double support")
+    ax[0].plot([1.1, 1.1, 1.1], [53, 57, 10], "kx", label="paper at 1.1")
+    ax[0].set(xlabel="intended speed (m/s)", ylabel="% of stride", title="stance fractions")
+    ax[1].plot(vs, [m["knee_flexion_peak_swing_deg"] for m in ms], "o-", label="swing")
+    ax[1].plot(vs, [m["knee_flexion_peak_stance_deg"] for m in ms], "s-", label="stance")
+    ax[1].plot([1.1, 1.1], [60, 15], "kx", label="paper at 1.1")
+    ax[1].set(xlabel="intended speed (m/s)", ylabel="deg", title="knee flexion peaks")
+    ax[2].plot(vs, [m["knee_torque_peak_Nm_per_kg"] for m in ms], "o-", label="knee")
+    ax[2].plot(vs, [m["ankle_torque_peak_Nm_per_kg"] for m in ms], "s-", label="ankle")
+    ax[2].plot([1.1, 1.1], [1.0, 1.5], "kx", label="paper at 1.1")
+    ax[2].set(xlabel="intended speed (m/s)", ylabel="N·m/kg", title="peak torques")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def reuse_or_run(out_dir: Path, workers: int, reuse: bool) -> dict[str, Outcome]:
+    runs = out_dir / "runs"
+    cases = all_cases()
+    if not reuse:
+        return run_all(cases, runs, workers)
+    import json
+    done: dict[str, Outcome] = {}
+    todo = []
+    for c in cases:
+        p = runs / c.id / "summary.json"
+        if p.exists():
+            done[c.id] = Outcome(c, runs / c.id, c.command(runs / c.id), float("nan"), 0, json.loads(p.read_text()))
+        else:
+            todo.append(c)
+    done.update(run_all(todo, runs, workers) if todo else {})
+    return done
+
+
+def build(out_dir: Path, res: dict[str, Outcome], wall: float) -> str:
+    S = {k: o.summary for k, o in res.items()}
+    O = {k: o.out for k, o in res.items()}
+    C = {k: o.case for k, o in res.items()}
+    rows = [A.trial_row(C["trial_40s"], O["trial_40s"], S["trial_40s"])]
+    sp = {v: f"speed_{v:.1f}" for v in SPEEDS}
+    rows.append(A.speed_range_row({v: C[k] for v, k in sp.items()}, {v: O[k] for v, k in sp.items()},
+                                  {v: S[k] for v, k in sp.items()}))
+    gait = A.gait_rows(C["speed_1.1"], O["speed_1.1"], S["speed_1.1"])
+    rows += gait[:2]
+    rows.append(A.no_thrust_row(C["no_thrust"], O["no_thrust"], S["no_thrust"], S["trial_40s"]))
+    rows.append(A.no_lift_row(C["no_lift"], O["no_lift"], S["no_lift"], O["trial_40s"]))
+    rows += gait[2:]
+    tn = {i: f"tuning_step{i}" for i in (1, 2, 3)}
+    rows += A.tuning_rows({i: C[k] for i, k in tn.items()}, {i: O[k] for i, k in tn.items()},
+                          {i: S[k] for i, k in tn.items()})
+    rows.append(A.socket_row(C["socket"], O["socket"], S["socket"], C["socket_half_stiffness"],
+                             O["socket_half_stiffness"], S["socket_half_stiffness"], O["trial_40s"], S["rigid_to_2.7s"],
+                             C["rigid_to_2.7s"], O["rigid_to_2.7s"]))
+    prow, energy = A.powered_rows(C["powered"], O["powered"], S["powered"], C["powered_no_output"],
+                                  O["powered_no_output"], S["powered_no_output"], C["powered_no_end_damping"],
+                                  O["powered_no_end_damping"], S["powered_no_end_damping"])
+    rows += prow
+    rows.append(A.runtime_row(C["trial_40s"], O["trial_40s"], S["trial_40s"]))
+
+    speed_plot(out_dir / "speed_range.png", {v: S[k] for v, k in sp.items()})
+    extra = ["## Speed range (steady walking, 24 s at each intended speed)\n",
+             "![stance fractions, knee peaks and torques against speed](speed_range.png)\n",
+             render_table(A.STEADY_HEADER, [A.steady_table_row(f"{v:.1f} m/s", S[k], v) for v, k in sp.items()]) + "\n",
+             "Scenario `scenarios/validation/steady.yaml`, one run per speed: "
+             "`python -m orchestrator run scenarios/validation/steady.yaml --set 'intent.speed_cmd=[{at: 0.0, value: V}]'` "
+             "(exact commands under row 2). Metrics: steady strides (the first two at a speed left out).\n"]
+    sens = [("encoder 12 bit (baseline, 1.1 m/s)", "speed_1.1")]
+    sens[1:1] = [(f"encoder {b} bit", f"encoder_{b}") for b in ENCODER_BITS if b < 12]
+    sens += [(f"encoder {b} bit", f"encoder_{b}") for b in ENCODER_BITS if b > 12]
+    sens += [(f"tube noise σ {f:g} N / {m:g} N·m", f"noise_{i + 1}") for i, (f, m) in enumerate(NOISE_LEVELS)]
+    sens += [(f"delay {k} sample{'s' if k > 1 else ''} (5 ms each) on angle, force, moment", f"delay_{k}") for k in DELAYS]
+    extra += ["## Sensor sensitivity (the paper's discussion; at 1.1 m/s, 24 s)\n",
+              "The paper gives no numbers here, so there is no band: fall or not, and the gait metrics.\n",
+              render_table(A.STEADY_HEADER, [A.steady_table_row(lbl, S[k]) for lbl, k in sens]) + "\n",
+              "Commands:\n", "```sh\n" + "\n".join(res[k].command for _, k in sens) + "\n```\n"]
+    extra += ["## Powered knee: energy over 3.52–9.24 s (mean power, W)\n",
+              render_table(["quantity", "paper", "ours"], [
+                  ["∫q̇·T_A (energy.actuator_work)", "−9.9", f"{energy['actuator']:.1f}"],
+                  ["rotor positive (energy.rotor_positive)", "+10.9", f"{energy['rotor_pos']:.1f}"],
+                  ["rotor negative (energy.rotor_negative)", "−8.3", f"{energy['rotor_neg']:.1f}"],
+                  ["rotor net", "2.6", f"{energy['rotor_net']:.1f}"],
+                  ["electrical consumption (energy.electrical_positive)", "15.8", f"{energy['elec_pos']:.1f}"],
+                  ["regenerable (−energy.electrical_negative)", "6.3", f"{-energy['elec_neg']:.1f}"],
+                  ["Joule loss (energy.joule)", "6.9", f"{energy['joule']:.1f}"],
+                  ["motor efficiency, rotor + / electrical +", "–", f"{100 * energy['efficiency']:.0f} %"]]) + "\n"]
+    extra += ["## Notes on method\n",
+              "- Every run is the orchestrator CLI on a scenario file with `--set` overrides, as printed; the runs "
+              "live in `results/validation/runs/<case>/` (summary.json, result.csv, report.png).",
+              "- Quantities the summary lacks are computed here from result.csv (validation/analysis.py): end-stop "
+              "impact peaks (min `end_stop_torque` after the start step), toe touches in swing (ball force rising "
+              "while the heel is off), tube-force peaks, mean powers (accumulator difference / 5.72 s), "
+              "commanded torque |knee.knee_current_cmd|·0.0369·100.",
+              "- The orchestrator has no run-time comparison; the socket's run-time ratio is the ratio of the "
+              "real-time factors in summary.json (both runs in the same 2-worker pool, so load-sensitive).",
+              f"- {len(res)} runs, 2 workers, {wall:.0f} s wall for the whole validation.\n"]
+    pre = ("Generated by `make validate` (`validation/run.py`). Bands: the gait bands are those of "
+           "`tests/test_human_walk.py`; the others are stated per row. A miss is explained under its row.")
+    return render_report(rows, extra, pre)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "validation")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--reuse", action="store_true", help="reuse runs already in OUT/runs")
+    args = ap.parse_args(argv)
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    res = reuse_or_run(out, args.workers, args.reuse)
+    broken = [k for k, o in res.items() if not o.summary]
+    if broken:
+        for k in broken:
+            print(f"{k}: no summary.json: {res[k].stderr}", file=sys.stderr)
+        return 1
+    text = build(out, res, time.perf_counter() - start)
+    (out / "report.md").write_text(text)
+    print(f"wrote {out / 'report.md'} ({time.perf_counter() - start:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
