@@ -127,9 +127,9 @@ def no_thrust_row(case: Case, out: Path, s: dict, base: dict) -> Row:
                 f"collapses onto the prosthetic knee in the second residual stance (human_state "
                 f"{int(d['human_state'][i])}, hip at {d['hip_y'][i]:.2f} m at the fall, below fall.hip_height 0.6 m"
                 f" at {s.get('fall_time', 0):.2f} s; the same trial with thrust walks 45 s). In the paper's model the "
-                f"SLIP and hip impedance alone keep a slow gait; ours relies on the thrust in the start and first "
-                f"cycle steps, likely through the changes for 1.4 m/s (k_k = 2, stance damping 20, shorter filter "
-                f"delay: README, The human controller) and the SLIP's contact fraction 1/4 (unknown in the text).")
+                f"SLIP and hip impedance alone keep a slow gait. Cause not isolated; candidates (not measured one by "
+                f"one): the parameters changed for 1.4 m/s (k_k = 2, stance damping 20, shorter filter delay: README, "
+                f"The human controller) and the SLIP contact fraction 1/4 instead of the text's 1/2.")
     return Row("same without forward thrust", "65 % / 45 %, no fall, poor speed tracking", ours,
                "no fall in 45 s; stance fractions ±5 points", ok, cmd(case, out), [case.scenario], note)
 
@@ -242,9 +242,11 @@ def powered_rows(case: Case, out: Path, s: dict, off: Case, off_out: Path, so: d
                     "" if ok_e else
                     f"outside the band: {', '.join(bad)}. The rotor's net power is the difference of two terms of "
                     f"about 8–9 W each; ours are within {100 * max(abs(e['rotor_pos'] / 10.9 - 1), abs(e['rotor_neg'] / -8.3 - 1)):.0f} % "
-                    "of the paper's, but the difference changes sign. Unknown parameters: the paper does not give its "
-                    "gear friction and rotor inertia values in the text, which set how much of the rotor's negative "
-                    "work returns; mean powers are the accumulators' difference over the window / 5.72 s."))
+                    "of the paper's, but the difference changes sign. Unknown parameters: the gear friction is given only as "
+                    "supplementary points (η_max 0.8, stiction 0.023 N·m, running torque 0.035 N·m at 500 and 10000 rpm); "
+                    "the friction law between them is our choice and sets how much of the rotor's negative work "
+                    "returns; the knee trajectory differs too (see the gait rows). Cause not isolated. Mean powers are "
+                    "the accumulators' difference over the window / 5.72 s."))
     dn = load(nd_out)
     i_on, i_off = extension_impact(d), extension_impact(dn)
     red = 1.0 - i_on / i_off if i_off else float("nan")
