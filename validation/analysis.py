@@ -142,8 +142,10 @@ def no_lift_row(case: Case, out: Path, s: dict, base_out: Path) -> Row:
     first = f"first toe touch in swing after 20 s at {late[0]:.1f} s ({len(late)} in all)" if len(late) else "no toe touch in swing after 20 s"
     ours = f"{outcome_text(s)}; {first}; with lift: {len(sb[sb > 20])} after 20 s"
     ok = fall is not None and 30.0 <= fall <= 38.0
+    at = f"; speed_cmd {speed_cmd_at(d, float(late[0])):.2f} m/s at the first toe touch" if len(late) else ""
     note = ("toe touches: the residual ball's ground force rising while the heel is off the ground, after 3 s. "
-            "The fall follows the ramp down to 0.8 m/s (23–29 s), where the lift force acts.")
+            f"The lift force acts below 1.1 m/s, i.e. in the trial's slow part{at}"
+            + (f", {speed_cmd_at(d, fall):.2f} m/s at the fall." if fall is not None else "."))
     if not ok:
         note = "the fall time is outside 30–38 s: " + note
     return Row("without lift force", "scuffing from ≈32 s, falls two steps later", ours,
@@ -278,3 +280,14 @@ def steady_table_row(label: str, s: dict, speed: float = 1.1) -> list[str]:
 
 STEADY_HEADER = ["case", "outcome", "speed m/s", "stance res %", "stance int %", "double support %",
                  "knee peak swing / stance °", "knee / ankle torque N·m/kg", "min toe clearance mm"]
+
+
+def stance_states_in_swing(d: dict[str, np.ndarray], after: float = 1.5, threshold: float = 20.0) -> float:
+    """Share of the residual foot's swing samples (grf_y below threshold) in which the damping knee's FSM is
+    in a stance state (1 or 2): the controller mistaking swing for stance."""
+    sw = (d["time"] > after) & (d["grf_y"] < threshold)
+    return float(np.mean(np.isin(d["knee.state"][sw], [1, 2]))) if np.any(sw) else float("nan")
+
+
+def speed_cmd_at(d: dict[str, np.ndarray], t: float) -> float:
+    return float(d["speed_cmd"][max(0, int(np.searchsorted(d["time"], t)) - 1)])

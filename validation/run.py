@@ -104,7 +104,14 @@ def build(out_dir: Path, res: dict[str, Outcome], wall: float) -> str:
     sens += [(f"delay {k} sample{'s' if k > 1 else ''} (5 ms each) on angle, force, moment", f"delay_{k}") for k in DELAYS]
     extra += ["## Sensor sensitivity (the paper's discussion; at 1.1 m/s, 24 s)\n",
               "The paper gives no numbers here, so there is no band: fall or not, and the gait metrics.\n",
-              render_table(A.STEADY_HEADER, [A.steady_table_row(lbl, S[k]) for lbl, k in sens]) + "\n",
+              render_table(A.STEADY_HEADER + ["swing samples in stance states %"],
+                           [A.steady_table_row(lbl, S[k]) + [f"{100 * A.stance_states_in_swing(A.load(O[k])):.1f}"]
+                            for lbl, k in sens]) + "\n",
+              "Last column: share of the residual foot's swing samples (grf_y < 20 N, after 1.5 s) in which "
+              "damping_knee.fmu is in stance state 1 or 2. Tube-sensor noise of σ 20 N (0.03 body weights) makes "
+              "T51 (F_u > 0.05 body weights) fire in swing, so the knee gets stance damping (20) while it should "
+              "swing; at σ 50 N the gait is lost in the first steps. The encoder resolution (8–16 bits) and 1–2 "
+              "samples of delay change the gait metrics little at 1.1 m/s. Measured, not a paper row.\n",
               "Commands:\n", "```sh\n" + "\n".join(res[k].command for _, k in sens) + "\n```\n"]
     extra += ["## Powered knee: energy over 3.52–9.24 s (mean power, W)\n",
               render_table(["quantity", "paper", "ours"], [
