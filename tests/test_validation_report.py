@@ -56,3 +56,8 @@ def test_render_has_every_row_and_its_command() -> None:
     assert "| 2 | other | x | y | z | **miss** |" in text
     assert "python -m orchestrator run b.yaml" in text and "Why it misses: defect" in text
     assert "1 pass, 1 miss" in text
+
+
+def test_cells_escape_pipes_and_keep_hyphens() -> None:
+    from validation.report import cell
+    assert cell("|I| -12.6 (+8.3/-8.7) c_end=0 x-1") == "\\|I\\| −12.6 (+8.3/−8.7) c_end=0 x-1"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 
@@ -24,6 +25,8 @@ class Row:
 
 
 def cell(text: str) -> str:
+    """A table cell: pipes escaped, one line, ASCII minus before a digit as the typographic minus."""
+    text = re.sub(r"(?<![\w.])-(?=\d)", "−", text)
     return text.replace("|", "\\|").replace("\n", " ")
 
 
