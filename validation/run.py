@@ -65,7 +65,7 @@ def reuse_or_run(out_dir: Path, workers: int, reuse: bool) -> dict[str, Outcome]
     return done
 
 
-def build(out_dir: Path, res: dict[str, Outcome], wall: float) -> str:
+def build(out_dir: Path, res: dict[str, Outcome], wall: float, reused: bool = False) -> str:
     S = {k: o.summary for k, o in res.items()}
     O = {k: o.out for k, o in res.items()}
     C = {k: o.case for k, o in res.items()}
@@ -133,7 +133,8 @@ def build(out_dir: Path, res: dict[str, Outcome], wall: float) -> str:
               "- The orchestrator has no run-time comparison; the socket's run-time ratio is the ratio of the "
               "real-time factors in summary.json of the socket run (to its fall) and of the rigid trial cut at 2.7 s "
               "(case rigid_to_2.7s), both in the same 2-worker pool, so load-sensitive.",
-              f"- {len(res)} runs, 2 workers, {wall:.0f} s wall for the whole validation.\n",
+              (f"- {len(res)} runs; this report regenerated from runs already in runs/ ({wall:.0f} s)." if reused else
+               f"- {len(res)} runs, 2 workers, {wall:.0f} s wall for the whole validation.\n"),
               "## Not covered yet\n",
               "- The paper gives no motor efficiency number; ours is reported only (rotor positive / electrical "
               "positive power).",
@@ -166,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         for k in broken:
             print(f"{k}: no summary.json: {res[k].stderr}", file=sys.stderr)
         return 1
-    text = build(out, res, time.perf_counter() - start)
+    text = build(out, res, time.perf_counter() - start, args.reuse)
     (out / "report.md").write_text(text)
     print(f"wrote {out / 'report.md'} ({time.perf_counter() - start:.0f} s)")
     return 0
