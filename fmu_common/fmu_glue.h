@@ -89,7 +89,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h); /* advance 
 #endif
 #if FMU_HAS_MODEL_EXCHANGE
 fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]); /* FMU_N_EVENT_INDICATORS values */
-fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info); /* discrete update in event mode */
+fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info); /* discrete update; info arrives zeroed */
 fmi2Status model_completed_step(FmuInstance *inst, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate);
 #endif
 

@@ -432,10 +432,8 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
     plant_check_fall(inst, &o, &terminate);
     if (plant_human_update(inst, x) < 0)
         return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
-    info->newDiscreteStatesNeeded = fmi2False; /* plant_human_update iterates to the end itself */
+    /* newDiscreteStatesNeeded stays false: plant_human_update iterates to the end itself */
     info->terminateSimulation = terminate ? fmi2True : fmi2False;
-    info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
     info->nextEventTimeDefined = inst->s.m.human_next_event < HUGE_VAL ? fmi2True : fmi2False;
     info->nextEventTime = inst->s.m.human_next_event;
     return fmi2OK;

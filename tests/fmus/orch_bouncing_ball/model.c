@@ -19,12 +19,6 @@ fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
 
 fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
     fmi2Real *r = inst->s.r;
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
-    info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
     if (r[VR_h] <= 0.0 && r[VR_v] < 0.0) {
         r[VR_h] = DBL_MIN; /* back in the domain z > 0 */
         r[VR_v] = -r[VR_e] * r[VR_v];

@@ -25,13 +25,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
 fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) { (void)inst; (void)z; return fmi2OK; }
 
 fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
-    (void)inst;
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
-    info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    (void)inst, (void)info;
     return fmi2OK;
 }
 

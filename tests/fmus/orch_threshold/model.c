@@ -22,12 +22,7 @@ fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
 fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
     const fmi2Boolean above = inst->s.r[VR_u] > inst->s.r[VR_level];
     const int armed = inst->s.b[VR_armed] ? 1 : 0;
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
-    info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    (void)info; /* nothing to report: it arrives zeroed */
     if (inst->s.m.step_event_pending) {
         inst->s.m.step_event_pending = 0;
         inst->s.m.step_event_done = 1;

@@ -16,10 +16,6 @@ fmi2Status model_evaluate(FmuInstance *inst) {
 fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) { (void)inst; (void)z; return fmi2OK; }
 
 fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
-    info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
     if (inst->s.time >= inst->s.m.next_event - 1e-12) {
         inst->s.i[VR_n] += 1;
         inst->s.r[VR_last_event] = inst->s.time;
