@@ -62,6 +62,12 @@ DAMPING_CASES = [
          ramp(50 * DEG, 0.0, 2, tube_force=0.0, tube_moment=0.0)),
     Case("T51 force", 5, 1, ramp(3 * DEG, 0.0, 2, tube_force=T34_FORCE + 1e-6, tube_moment=0.0),
          ramp(3 * DEG, 0.0, 2, tube_force=T34_FORCE - 1e-6, tube_moment=0.0)),
+    # the stance exit (ours): unloaded in early or mid stance for longer than stance_exit_duration (0.1 s:
+    # 22 samples below span 0.105 s, 21 exactly 0.1 s); the knee flexing, so that T12 cannot fire
+    *(Case(f"T{source}4 duration", source, 4, ramp(20 * DEG, TINY, 23, tube_force=T34_FORCE - 1e-6, tube_moment=0.0),
+           ramp(20 * DEG, TINY, 22, tube_force=T34_FORCE - 1e-6, tube_moment=0.0)) for source in (1, 2)),
+    *(Case(f"T{source}4 force", source, 4, ramp(20 * DEG, TINY, 23, tube_force=T34_FORCE - 1e-6, tube_moment=0.0),
+           ramp(20 * DEG, TINY, 23, tube_force=T34_FORCE + 1e-6, tube_moment=0.0)) for source in (1, 2)),
 ]
 
 
@@ -115,6 +121,36 @@ def test_damping_rule_at_threshold(damping_knee_fmu: Path, case: Case) -> None:
 @pytest.mark.parametrize("case", POWERED_CASES, ids=[c.name for c in POWERED_CASES])
 def test_powered_rule_at_threshold(powered_knee_fmu: Path, case: Case) -> None:
     check(powered_knee_fmu, case, POWERED_UNFILTERED)
+
+
+def test_stance_exit_is_off_at_zero_duration(damping_knee_fmu: Path) -> None:
+    unloaded = ramp(20 * DEG, TINY, 60, tube_force=0.0, tube_moment=0.0)
+    for source in (1, 2):
+        states = final_state(damping_knee_fmu, Case("off", source, source, [], []), unloaded,
+                             {**UNFILTERED, "stance_exit_duration": 0.0})
+        assert set(states) == {source}
+
+
+def stance_command(fmu: Path, state: int, angle: float, parameters: dict[str, float]) -> tuple[int, float]:
+    """The state and damping command after one sample at a fixed, loaded knee angle."""
+    driver = FmuDriver(fmu)
+    try:
+        driver.initialize({"initial_state": state, **UNFILTERED, **parameters, "knee_angle": angle, **STANCE})
+        driver.fmu.doStep(0.0, H)
+        return driver.get("state"), driver.get("knee_damping_cmd")
+    finally:
+        driver.close()
+
+
+@pytest.mark.parametrize("state", [1, 2])
+def test_stance_damping_rises_with_flexion_past_the_stance_flexion_angle(damping_knee_fmu: Path, state: int) -> None:
+    gain, angle, base = 400.0, 25 * DEG, 15.0
+    parameters = {"stance_flexion_gain": gain, "stance_flexion_angle": angle,
+                  "damping_early_stance": base, "damping_mid_stance": base}
+    for knee, expected in ((angle - 1e-6, base), (angle, base), (40 * DEG, base + gain * (15 * DEG) ** 2)):
+        assert stance_command(damping_knee_fmu, state, knee, parameters) == pytest.approx((state, expected), rel=1e-12)
+    # off at zero gain
+    assert stance_command(damping_knee_fmu, state, 40 * DEG, {**parameters, "stance_flexion_gain": 0.0}) == (state, base)
 
 
 def test_thresholds_are_tunable_between_steps(damping_knee_fmu: Path) -> None:

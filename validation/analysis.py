@@ -28,6 +28,32 @@ def outcome_text(s: dict) -> str:
     return f"run {s.get('status', 'missing')}: {s.get('reason', '')[:80]}"
 
 
+def knee_at_loading(d: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Times and knee angles (deg) of the prosthetic heel strikes: damping_knee.fmu's T51 (state 5 -> 1)."""
+    state = d["knee.state"]
+    i = np.flatnonzero((state[1:] == 1) & (state[:-1] == 5)) + 1
+    return d["time"][i], np.degrees(d["knee_angle"][i])
+
+
+FLEXED_LANDING_DEG = 15.0  # a prosthetic heel strike on a knee flexed more than this starts the falls seen here
+
+
+def fall_story(s: dict, d: dict) -> str:
+    """How a fallen run ended: the fall time, its cause, and the first prosthetic heel strike on a flexed knee."""
+    if s.get("status") != "fell":
+        return outcome_text(s)
+    reason = s.get("reason", "")
+    cause = reason.split(", ", 1)[1].split(" (")[0] if ", " in reason else "cause not reported"
+    text = f"falls at {s.get('fall_time', 0):.1f} s ({cause})"
+    t, knee = knee_at_loading(d)
+    straight = np.flatnonzero(knee <= FLEXED_LANDING_DEG)
+    first = straight[-1] + 1 if len(straight) else 0  # the prosthetic heel strikes from here on all land flexed
+    if first < len(t):
+        text += (f"; from {t[first]:.2f} s on every prosthetic heel strike lands on a knee flexed more than "
+                 f"{FLEXED_LANDING_DEG:.0f}° (the first {knee[first]:.0f}°)")
+    return text
+
+
 def speed_metrics(s: dict, speed: float) -> dict | None:
     return (s.get("metrics") or {}).get(f"{speed:.2f}")
 
@@ -121,12 +147,8 @@ def no_thrust_row(case: Case, out: Path, s: dict, base: dict) -> Row:
     ok = s.get("status") == "completed" and m is not None
     note = ""
     if not ok:
-        d = load(out)
-        i = int(np.searchsorted(d["time"], s.get("fall_time") or d["time"][-1])) - 1
         note = (f"open defect of our human model: with K_thrust = 0 (initial gain and eq. 2 update off) the person "
-                f"collapses onto the prosthetic knee in the second residual stance (human_state "
-                f"{int(d['human_state'][i])}, hip at {d['hip_y'][i]:.2f} m at the fall, below fall.hip_height 0.6 m"
-                f" at {s.get('fall_time', 0):.2f} s; the same trial with thrust walks 45 s). In the paper's model the "
+                f"{fall_story(s, load(out))}; the same trial with thrust walks 45 s. In the paper's model the "
                 f"SLIP and hip impedance alone keep a slow gait. Cause not isolated; candidates (not measured one by "
                 f"one): the parameters changed for 1.4 m/s (k_k = 2, stance damping 20, shorter filter delay: README, "
                 f"The human controller) and the SLIP contact fraction 1/4 instead of the text's 1/2.")
@@ -181,27 +203,30 @@ def tuning_rows(cases: dict[int, Case], outs: dict[int, Path], sums: dict[int, d
 
 
 def socket_row(case: Case, out: Path, s: dict, half: Case, half_out: Path, hs: dict,
-               base_out: Path, bs: dict, short: Case | None = None, short_out: Path | None = None) -> Row:
-    """bs: the rigid trial's summary over the simulated time the socket run lasted (for the run-time ratio)."""
+               base_out: Path, bs: dict, ts: dict, timing: list[Case], timing_outs: list[Path]) -> Row:
+    """bs, ts: the rigid trial cut at the socket run's end time and the socket run again, one after the other
+    (for the run-time ratio over the same simulated time and load)."""
     d, b = load(out), load(base_out)
     end = float(d["time"][-1])
     w_s, w_b = (d["time"] > 1.0), (b["time"] > 1.0) & (b["time"] <= end)
     peak_s = float(np.max(np.abs(d["tube_force"][w_s]))) if np.any(w_s) else float("nan")
     peak_b = float(np.max(np.abs(b["tube_force"][w_b])))
-    ratio = bs["realtime_factor"] / s["realtime_factor"] if s.get("realtime_factor") else float("nan")
+    ratio = bs["realtime_factor"] / ts["realtime_factor"] if ts.get("realtime_factor") else float("nan")
     ours = (f"{outcome_text(s)}; run time ×{ratio:.2f} of the rigid socket's over the same first "
             f"{end:.1f} s; tube force peak over 1–{end:.1f} s "
             f"{peak_s:.0f} N vs rigid {peak_b:.0f} N ({100 * (peak_s / peak_b - 1):+.0f} %); half stiffness "
             f"{outcome_text(hs)}")
     ok = s.get("status") == "completed"
-    note = ("open defect (README Status): the socket variant falls in its first step; the swing toe clearance of "
-            "the rigid model is only 5–8 mm (min_toe_clearance in the metrics), which leaves no room for the socket's "
-            "pistoning, so the toe catches the ground. The run-time ratio and tube-force peaks are therefore over "
-            "the first steps only, and the half-stiffness case falls for the same reason, not at the paper's 11 s.")
+    _, rigid_knee = knee_at_loading(b)
+    note = (f"open defect (README Status): the socket variant {fall_story(s, d)} (the rigid trial's heel strikes: "
+            f"at most {rigid_knee.max():.0f}°). The swing toe clearance of the rigid model is only 5–8 mm "
+            f"(min_toe_clearance in the metrics), which leaves little room for the socket's pistoning. The run-time "
+            f"ratio and tube-force peaks are therefore over the first {end:.1f} s only. The half-stiffness case "
+            f"{fall_story(hs, load(half_out))}: not the paper's fall at ≈11 s.")
     return Row("socket variant", "completes; ≈2× run time; tube force peaks up to 20 % lower; half stiffness falls ≈11 s",
                ours, "completes 45 s; run-time ratio 1.5–3; peaks 0–30 % lower; half stiffness falls 8–14 s",
                ok and 8 <= (hs.get("fall_time") or 0) <= 14,
-               [case.command(out), half.command(half_out)] + ([short.command(short_out)] if short and short_out else []),
+               [case.command(out), half.command(half_out)] + [c.command(o) for c, o in zip(timing, timing_outs)],
                [case.scenario], "" if ok else note)
 
 

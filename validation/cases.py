@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shlex
 import subprocess
 import sys
@@ -21,6 +22,7 @@ DELAYS: tuple[int, ...] = (1, 2)
 STEADY = "scenarios/validation/steady.yaml"
 TRIAL = "scenarios/walk_40s_damping.yaml"
 POWERED = "scenarios/walk_powered.yaml"
+TRIAL_STEP = 0.005  # the trial's communication step (damping_knee.fmu's fixed step)
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,16 @@ class Case:
         return "python " + " ".join(shlex.quote(a) for a in self.argv(out))
 
 
+SOCKET = "plant.parameters.socket.enabled=true"
+
+
+def timing_pair(socket_end: float) -> list[Case]:
+    """The socket run again and the rigid trial cut at the socket run's end time: the run-time ratio over the same
+    simulated time, from two runs made one after the other in one worker after the pool (the same load)."""
+    grid_end = math.ceil(socket_end / TRIAL_STEP - 1e-9) * TRIAL_STEP  # stop times lie on the communication grid
+    return [Case("socket_timing", TRIAL, (SOCKET,)), Case("rigid_to_socket_end", TRIAL, (f"stop_time={grid_end:.3f}",))]
+
+
 def speed_set(speed: float) -> str:
     return f"intent.speed_cmd=[{{at: 0.0, value: {speed}}}]"
 
@@ -66,10 +78,8 @@ def all_cases() -> list[Case]:
         Case("no_thrust", TRIAL, ("plant.parameters.human.thrust.gain_initial=0",
                                   "plant.parameters.human.thrust.adaptation=0")),
         Case("no_lift", TRIAL, ("plant.parameters.human.lift.gain=0",)),
-        Case("socket", TRIAL, ("plant.parameters.socket.enabled=true",)),
-        # the rigid trial up to the socket run's fall, for the run-time ratio over the same simulated time
-        Case("rigid_to_2.7s", TRIAL, ("stop_time=2.7",)),
-        Case("socket_half_stiffness", TRIAL, ("plant.parameters.socket.enabled=true",
+        Case("socket", TRIAL, (SOCKET,)),
+        Case("socket_half_stiffness", TRIAL, (SOCKET,
                                               "plant.parameters.socket.stiffness=36787.5",
                                               "plant.parameters.socket.rot_stiffness=2350")),
         Case("tuning_step1", "scenarios/tuning_step1.yaml"),

@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from validation import analysis as A  # noqa: E402
 from validation.cases import (DELAYS, ENCODER_BITS, NOISE_LEVELS, ROOT, SPEEDS, Outcome,  # noqa: E402
-                              all_cases, run_all)
+                              all_cases, run_all, timing_pair)
 from validation.report import render_report, render_table  # noqa: E402
 
 
@@ -49,7 +49,14 @@ def speed_plot(path: Path, sums: dict[float, dict]) -> None:
 
 def reuse_or_run(out_dir: Path, workers: int, reuse: bool) -> dict[str, Outcome]:
     runs = out_dir / "runs"
-    cases = all_cases()
+    done = reuse_or_run_cases(all_cases(), runs, workers, reuse)
+    # the socket's run-time ratio needs the socket run's end time: a second phase, in one worker
+    end = float(done["socket"].summary.get("end_time", 0.0)) or 45.0
+    done.update(reuse_or_run_cases(timing_pair(end), runs, 1, reuse))
+    return done
+
+
+def reuse_or_run_cases(cases: list, runs: Path, workers: int, reuse: bool) -> dict[str, Outcome]:
     if not reuse:
         return run_all(cases, runs, workers)
     import json
@@ -82,8 +89,9 @@ def build(out_dir: Path, res: dict[str, Outcome], wall: float, reused: bool = Fa
     rows += A.tuning_rows({i: C[k] for i, k in tn.items()}, {i: O[k] for i, k in tn.items()},
                           {i: S[k] for i, k in tn.items()})
     rows.append(A.socket_row(C["socket"], O["socket"], S["socket"], C["socket_half_stiffness"],
-                             O["socket_half_stiffness"], S["socket_half_stiffness"], O["trial_40s"], S["rigid_to_2.7s"],
-                             C["rigid_to_2.7s"], O["rigid_to_2.7s"]))
+                             O["socket_half_stiffness"], S["socket_half_stiffness"], O["trial_40s"],
+                             S["rigid_to_socket_end"], S["socket_timing"],
+                             [C["socket_timing"], C["rigid_to_socket_end"]], [O["socket_timing"], O["rigid_to_socket_end"]]))
     prow, energy = A.powered_rows(C["powered"], O["powered"], S["powered"], C["powered_no_output"],
                                   O["powered_no_output"], S["powered_no_output"], C["powered_no_end_damping"],
                                   O["powered_no_end_damping"], S["powered_no_end_damping"])
@@ -131,17 +139,19 @@ def build(out_dir: Path, res: dict[str, Outcome], wall: float, reused: bool = Fa
               "while the heel is off), tube-force peaks, mean powers (accumulator difference / 5.72 s), "
               "commanded torque |knee.knee_current_cmd|·0.0369·100.",
               "- The orchestrator has no run-time comparison; the socket's run-time ratio is the ratio of the "
-              "real-time factors in summary.json of the socket run (to its fall) and of the rigid trial cut at 2.7 s "
-              "(case rigid_to_2.7s), both in the same 2-worker pool, so load-sensitive.",
+              "real-time factors in summary.json of the socket run (to its end) and of the rigid trial cut at the "
+              "socket run's end time (cases socket_timing and rigid_to_socket_end, run one after the other in one "
+              "worker after the pool, so that both see the same load).",
               (f"- {len(res)} runs; this report regenerated from runs already in runs/ ({wall:.0f} s)." if reused else
                f"- {len(res)} runs, 2 workers, {wall:.0f} s wall for the whole validation.\n"),
               "## Not covered yet\n",
               "- The paper gives no motor efficiency number; ours is reported only (rotor positive / electrical "
               "positive power).",
               "- Socket (row 12): the tube-force comparison and the run-time ratio cover only the steps before the "
-              "socket variant's fall at 2.7 s; the paper's comparison over the whole trial waits on that defect.",
-              "- No thrust (row 5): the paper's stance fractions 65 % / 45 % and its poor speed tracking cannot be "
-              "compared while our model falls at 3.2 s.",
+              f"socket variant's end, {A.outcome_text(S['socket'])}; the paper's comparison over the whole trial "
+              "waits on that defect.",
+              "- No thrust (row 5): the paper's stance fractions 65 % / 45 % and its poor speed tracking are compared "
+              f"over a trial that {A.outcome_text(S['no_thrust'])} (the band asks for no fall).",
               "- Short early-outcome tests: the tuning-step-1 fall and the powered knee tripping are in "
               "tests/test_tuning_steps.py and tests/test_powered_walk.py; tests/test_validation_cases.py checks "
               "that every run here is a valid scenario with valid overrides; tests/test_validation_early.py checks "

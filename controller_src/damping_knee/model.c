@@ -13,9 +13,10 @@
 static double square(double x) { return x * x; }
 
 static double damping_command(const FmuInstance *inst, int state, double knee_angle) {
+    double stance_flexion = P(stance_flexion_gain) * square(fmax(knee_angle - P(stance_flexion_angle), 0.0));
     switch (state) {
-    case 1: return P(damping_early_stance);
-    case 2: return P(damping_mid_stance);
+    case 1: return P(damping_early_stance) + stance_flexion;
+    case 2: return P(damping_mid_stance) + stance_flexion;
     case 3: return P(damping_late_stance);
     case 4: return P(swing_flexion_gain) * square(fmax(knee_angle - P(swing_flexion_angle), 0.0));
     default: return P(swing_extension_gain) * square(fmax(P(swing_extension_angle) - knee_angle, 0.0));
@@ -28,6 +29,14 @@ static int next_state(const FmuInstance *inst, double h, const char **rule) {
     double angle = P(knee_angle), velocity = m->angle.rate;
     double weight = P(body_mass) * P(gravity);
     double force = P(tube_force) / weight, moment = P(tube_moment) / P(body_mass);
+    /* the leg unloaded in early or mid stance: the stance ended without the knee extending (a landing on a
+       flexed knee); the stance damping would brake the swing, and the knee would land flexed again */
+    if ((m->fsm_state == 1 || m->fsm_state == 2) && P(stance_exit_duration) > 0.0 &&
+        duration_exceeds(&m->unloaded, h, P(stance_exit_duration))) {
+        *rule = m->fsm_state == 1 ? "T14: tube force below t34_force for stance_exit_duration" :
+                                    "T24: tube force below t34_force for stance_exit_duration";
+        return 4;
+    }
     switch (m->fsm_state) {
     case 1:
         if (velocity < P(t12_velocity) && duration_exceeds(&m->below_t12, h, P(t12_duration))) {
@@ -76,6 +85,7 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     filtered_rate_reset(&m->angle, P(knee_angle));
     m->below_t12.active = m->below_t12.samples = 0;
     m->below_t23.active = m->below_t23.samples = 0;
+    m->unloaded.active = m->unloaded.samples = 0;
     write_outputs(inst);
     return fmi2OK;
 }
@@ -97,6 +107,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     filtered_rate_update(&m->angle, P(knee_angle), h, P(angle_filter_frequency), P(velocity_filter_frequency));
     duration_update(&m->below_t12, P(knee_angle) < P(t12_angle));
     duration_update(&m->below_t23, P(knee_angle) < P(t23_angle));
+    duration_update(&m->unloaded, P(tube_force) / (P(body_mass) * P(gravity)) < P(t34_force));
     next = next_state(inst, h, &rule);
     if (next != m->fsm_state) {
         fmu_log(inst, fmi2OK, "logEvents", "t = %.4f s: state %d -> %d (%s)", t, m->fsm_state, next, rule);
@@ -105,6 +116,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
          * extended knee at the end of swing) must not fire the next rule at once. */
         duration_update(&m->below_t12, 0);
         duration_update(&m->below_t23, 0);
+        duration_update(&m->unloaded, 0);
     }
     write_outputs(inst);
     return fmi2OK;

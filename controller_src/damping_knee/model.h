@@ -11,6 +11,7 @@ typedef struct ModelState {
     FilteredRate angle;        /* filtered knee angle and its filtered rate */
     DurationTimer below_t12;   /* knee angle below t12_angle */
     DurationTimer below_t23;   /* knee angle below t23_angle */
+    DurationTimer unloaded;    /* tube force below t34_force (early or mid stance: the stance exit) */
 } ModelState;
 
 #endif

@@ -54,6 +54,12 @@ variables:
      description: "T45 (swing flexion to extension): knee velocity estimate below this"}
   - {name: t51_force, causality: parameter, variability: tunable, unit: N/N, start: 0.05,
      description: "T51 (swing extension to early stance): tube force per body weight above this"}
+  - {name: stance_exit_duration, causality: parameter, variability: tunable, unit: s, start: 0.1, min: 0,
+     description: "T14/T24 (early or mid stance to swing flexion, a recovery transition of ours): tube force per body weight below t34_force for longer than this; 0 turns it off"}
+  - {name: stance_flexion_gain, causality: parameter, variability: tunable, unit: N.m.s2/rad4, start: 500, min: 0,
+     description: "States 1 and 2 add stance_flexion_gain * max(theta_k - stance_flexion_angle, 0)^2 to their damping (ours: a knee loaded far flexed, as after a landing on a flexed knee, is braked harder; 0 turns it off)"}
+  - {name: stance_flexion_angle, causality: parameter, variability: tunable, unit: rad, start: 30 deg,
+     description: "The knee angle above which states 1 and 2 add stance_flexion_gain"}
   - {name: damping_early_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 20, min: 0,
      description: "Damping command in state 1 (paper 10; [S] 20, the default: with 10 and k_k = 2 the stance knee flexes past 20 deg at 1.1 m/s)"}
   - {name: damping_mid_stance, causality: parameter, variability: tunable, unit: N.m.s2/rad2, start: 20, min: 0,
