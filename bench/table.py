@@ -24,11 +24,19 @@ def _case(entry: dict[str, Any]) -> str:
     return f"`{name}` ({status} at {entry['simulated_time']:.1f} s)" if status != "completed" else f"`{name}`"
 
 
+def why(run: dict[str, Any]) -> str:
+    """Why a ladder run misses: its fall, or the metrics outside their bounds."""
+    if run["status"] != "completed":
+        return f"{run['status']} at {run['end_time']:.1f} s"
+    return "completes, outside the bounds in " + ", ".join(f"{name} ({value:.3g})"
+                                                           for name, value in run["outside_bounds"].items())
+
+
 def accuracy_lines(a: dict[str, Any]) -> list[str]:
     """The accuracy section: the benched settings and the tolerance ladder against the tight reference."""
     closed, opened = a["closed_loop"], a["open_loop"]
     runs = closed["runs"]
-    failed = [label for label, r in runs.items() if not r["met"]]
+    failed = [f"{label}: {why(r)}" for label, r in runs.items() if not r["met"]]
     worst_me, worst_cs = runs["me benched"]["worst"], runs["cs benched"]["worst"]
 
     def worst(entry: dict[str, float], name: str, scale: float = 1.0) -> str:
@@ -38,7 +46,7 @@ def accuracy_lines(a: dict[str, Any]) -> list[str]:
         f"Accuracy (`accuracy`, bounds in bench/accuracy.py): against the 40 s trial at ME rtol 1e-10, "
         f"{len(runs) - len(failed)} of {len(runs)} runs (the benched settings and a ladder of tolerances, ME "
         "1e-5…1e-9, CS `cs.rel_tol` 1e-2…1e-8) complete with per-hold stride means within bounds"
-        + (f" (not: {', '.join(failed)})" if failed else "") + ". "
+        + (f" (not: {'; '.join(failed)})" if failed else "") + ". "
         + (f"Of {closed['perturbed']['runs']} ME runs at tolerances spread over "
            f"{'…'.join(closed['perturbed']['relative_tolerances'])}, {closed['perturbed']['not_completed']} did not "
            "complete. " if "perturbed" in closed else "")

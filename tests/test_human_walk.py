@@ -212,3 +212,29 @@ def test_a_stalled_walk_is_a_fall_with_its_cause(tmp_path: Path, interface: str)
     path.write_text(yaml.safe_dump(data))
     summary, d = run(path, tmp_path / "no_stall")
     assert summary["status"] == "completed" and d["fall_cause"].max() == 0
+
+
+# knee-flexing torque pulses (N.m on q_knee, flexion negative; start, end in s) in the swing before the heel strike
+# at 5.77 s: the heel strikes on a knee that then never extends in stance (damping_knee.fmu stays in state 1)
+STUMBLES = [(-9.0, 5.60, 5.78), (-16.0, 5.68, 5.78)]
+RECOVERY_OFF = {"stance_exit_duration": 0.0, "stance_flexion_gain": 0.0}
+
+
+def stumble_outcome(tmp_path: Path, pulse: tuple[float, float, float], knee: dict[str, float]) -> str:
+    torque, start, end = pulse
+    path = walk_scenario(tmp_path, "stumble", 1.1, 12.0)
+    data = yaml.safe_load(path.read_text())
+    data["intent"]["torque_ext.knee"] = [{"at": 0.0, "value": 0.0}, {"at": start, "value": torque},
+                                         {"at": end, "value": 0.0}]
+    data["controllers"]["knee"]["parameters"] = knee
+    data["record"] = ["fallen", "knee_angle"]
+    path.write_text(yaml.safe_dump(data))
+    summary, _ = run(path, tmp_path / f"stumble_{torque:g}_{len(knee)}")
+    return summary["status"]
+
+
+def test_damping_knee_recovery_rules_recover_a_stumble_that_falls_without_them(tmp_path: Path) -> None:
+    with_rules = [stumble_outcome(tmp_path, pulse, {}) for pulse in STUMBLES]
+    without = [stumble_outcome(tmp_path, pulse, RECOVERY_OFF) for pulse in STUMBLES]
+    assert with_rules == ["completed"] * len(STUMBLES), with_rules
+    assert "fell" in without, without  # the pulses are strong enough to matter
