@@ -364,7 +364,8 @@ def read_yaml(path: Path) -> dict[str, Value]:
 
 
 def _set_path(data: dict[str, Value], key: str, value: Value, origin: str) -> None:
-    """Sets a dotted key; below a 'parameters' mapping the rest of the key is one (dotted) name."""
+    """Sets a dotted key; below a 'parameters' mapping the rest of the key is one (dotted) name, below 'intent' and
+    'sensors' the port name runs up to a list index."""
     parts = key.split(".")
     node: Value = data
     schema: tuple = SCHEMA
@@ -383,6 +384,12 @@ def _set_path(data: dict[str, Value], key: str, value: Value, origin: str) -> No
             child_schema = schema[1][part][0]
         elif kind == "map":
             child_schema = schema[1]
+            if child_schema[0] == "list":
+                # keys of intent and sensors are port names, which may hold dots (torque_ext.knee): the key runs
+                # up to a list index or to the end
+                end = next((j for j in range(i + 1, len(parts)) if parts[j].isdigit()), len(parts))
+                part, last = ".".join(parts[i:end]), end == len(parts)
+                i = end - 1
         elif kind == "list":
             if not part.isdigit() or not isinstance(node, list) or int(part) >= len(node):
                 raise ScenarioError(origin, ".".join(path + [part]), "no such list item",

@@ -11,7 +11,7 @@ from conftest import test_fmu
 from orchestrator.errors import ScenarioError
 from orchestrator.recorder import read_csv
 from orchestrator.runner import run_scenario
-from orchestrator.scenario import load
+from orchestrator.scenario import apply_sets, load
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +108,16 @@ def test_set_overrides_and_typos(tmp_path: Path, fmus: dict[str, Path]) -> None:
     error = _error(path, sets=["controllers.ctrl.stpe=0.01"])
     assert error.file == "--set controllers.ctrl.stpe=0.01" and error.suggestion == "step"
     assert "KEY=VALUE" in str(_error(path, sets=["stop_time"]))
+
+
+def test_set_takes_dotted_port_names_under_intent_and_sensors() -> None:
+    data: dict = {"sensors": {"knee_angle": [{"type": "quantize", "counts_per_rev": 4096}]}}
+    apply_sets(data, ["intent.torque_ext.knee=[{at: 0.0, value: 0.0}, {at: 5.6, value: -9}]",
+                      "sensors.qd.knee=[{type: noise, std: 0.1}]",
+                      "sensors.knee_angle.0.counts_per_rev=1024", "sensors.qd.knee.0.std=0.2"])
+    assert data["intent"] == {"torque_ext.knee": [{"at": 0.0, "value": 0.0}, {"at": 5.6, "value": -9}]}
+    assert data["sensors"] == {"knee_angle": [{"type": "quantize", "counts_per_rev": 1024}],
+                               "qd.knee": [{"type": "noise", "std": 0.2}]}
 
 
 def test_controller_swap(tmp_path: Path, fmus: dict[str, Path]) -> None:
