@@ -10,8 +10,7 @@ e.g. ``--set controllers.knee.parameters.stance_exit_duration=0 --set controller
 for the damping knee without its recovery rules. ``--holds`` also compares every completed run's per-hold stride
 means with the reference's (ME at ``REFERENCE_TOLERANCE``, same overrides), within ``bench.accuracy.BOUNDS`` as
 the accuracy section does: how often a run that completes still walks a hold measurably differently. Not part of
-``make bench`` (220 runs take about two minutes on
-two workers); the README quotes its result.
+``make bench`` (220 runs take about 100 s on two workers, 2½ min with ``--holds``); the README quotes its result.
 """
 
 from __future__ import annotations

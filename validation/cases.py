@@ -22,7 +22,6 @@ DELAYS: tuple[int, ...] = (1, 2)
 STEADY = "scenarios/validation/steady.yaml"
 TRIAL = "scenarios/walk_40s_damping.yaml"
 POWERED = "scenarios/walk_powered.yaml"
-TRIAL_STEP = 0.005  # the trial's communication step (damping_knee.fmu's fixed step)
 
 
 @dataclass(frozen=True)
@@ -54,10 +53,11 @@ class Case:
 SOCKET = "plant.parameters.socket.enabled=true"
 
 
-def timing_pair(socket_end: float) -> list[Case]:
-    """The socket run again and the rigid trial cut at the socket run's end time: the run-time ratio over the same
-    simulated time, from two runs made one after the other in one worker after the pool (the same load)."""
-    grid_end = math.ceil(socket_end / TRIAL_STEP - 1e-9) * TRIAL_STEP  # stop times lie on the communication grid
+def timing_pair(socket_end: float, base_step: float) -> list[Case]:
+    """The socket run again and the rigid trial cut at the socket run's end time (rounded up to the communication
+    grid of ``base_step``, where stop times lie): the run-time ratio over the same simulated time, from two runs
+    made one after the other in one worker after the pool (the same load)."""
+    grid_end = math.ceil(socket_end / base_step - 1e-9) * base_step
     return [Case("socket_timing", TRIAL, (SOCKET,)), Case("rigid_to_socket_end", TRIAL, (f"stop_time={grid_end:.3f}",))]
 
 

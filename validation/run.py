@@ -51,8 +51,9 @@ def reuse_or_run(out_dir: Path, workers: int, reuse: bool) -> dict[str, Outcome]
     runs = out_dir / "runs"
     done = reuse_or_run_cases(all_cases(), runs, workers, reuse)
     # the socket's run-time ratio needs the socket run's end time: a second phase, in one worker
-    end = float(done["socket"].summary.get("end_time", 0.0)) or 45.0
-    done.update(reuse_or_run_cases(timing_pair(end), runs, 1, reuse))
+    socket = done["socket"].summary
+    end = float(socket.get("end_time", 0.0)) or 45.0
+    done.update(reuse_or_run_cases(timing_pair(end, float(socket.get("base_step", 0.005))), runs, 1, reuse))
     return done
 
 
