@@ -1,7 +1,7 @@
-"""Command line: ``python -m orchestrator run | validate | info``.
+"""Command line: ``python -m orchestrator run | sweep | validate | info``.
 
-Exit codes: 0 completed (run) or valid (validate); 1 the run fell or failed; 2 a user mistake (scenario,
-FMU file, arguments), printed as one message without a traceback.
+Exit codes: 0 completed (run, every variant of a sweep) or valid (validate); 1 the run (a variant) fell or
+failed; 2 a user mistake (scenario, FMU file, arguments), printed as one message without a traceback.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from orchestrator.errors import UserError
 from orchestrator.fmu import open_fmu
@@ -19,8 +20,10 @@ def _parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="run a scenario and write result.csv, summary.json, report.png")
+    sweep = commands.add_parser("sweep", help="run a scenario for every combination of values (--vary), in "
+                                "parallel, and tabulate status and gait metrics in sweep.csv")
     validate = commands.add_parser("validate", help="check a scenario and its FMUs without running")
-    for sub in (run, validate):
+    for sub in (run, sweep, validate):
         sub.add_argument("scenario", type=Path)
         sub.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                          help="override a scenario value (dotted key), e.g. stop_time=20")
@@ -31,6 +34,12 @@ def _parser() -> argparse.ArgumentParser:
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
                           help="show progress even when stderr is not a terminal")
     progress.add_argument("--no-progress", dest="progress", action="store_false")
+    sweep.add_argument("--vary", dest="axes", action="append", required=True, metavar="KEY=[V1,V2,...]",
+                       help="a key as for --set and a YAML list of its values; several --vary: all combinations")
+    sweep.add_argument("--out", type=Path, default=None,
+                       help="sweep folder: NNN/ per variant and sweep.csv (default results/<scenario name>_sweep)")
+    sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: the CPU count)")
+    sweep.add_argument("--report", action="store_true", help="also draw every variant's report.png")
     info = commands.add_parser("info", help="list an FMU's ports with causality, type, unit and default")
     info.add_argument("fmu", type=Path)
     return parser
@@ -49,6 +58,28 @@ def _run(args: argparse.Namespace) -> int:
     for warning in summary.get("warnings", []):
         print(f"warning: {warning}", file=sys.stderr)
     return 0 if summary["status"] == "completed" else 1
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from orchestrator.sweep import TABLE, parse_axis, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers {args.workers}: expected a whole number >= 1")
+    axes = [parse_axis(text) for text in args.axes]
+
+    def done(variant: Any, summary: dict[str, Any], finished: int, total: int) -> None:
+        wall = summary.get("wall_time")
+        timing = f" in {wall:.2f} s wall" if isinstance(wall, (int, float)) else ""
+        fell = f" at {summary['fall_time']:.3f} s" if summary.get("fall_time") is not None else ""
+        print(f"[{finished}/{total}] {variant.folder} {variant.label}: {summary.get('status')}{fell}{timing}",
+              flush=True)
+
+    out, rows = run_sweep(args.scenario, axes, args.out, args.sets, args.controllers, args.workers, args.report,
+                          on_done=done)
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("completed", "fell", "failed")}
+    print(f"sweep: {len(rows)} variants, {counts['completed']} completed, {counts['fell']} fell, "
+          f"{counts['failed']} failed; table in {out / TABLE}")
+    return 0 if counts["completed"] == len(rows) else 1
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -119,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "validate":
             return _validate(args)
         return _info(args)

@@ -1,0 +1,180 @@
+"""Parameter sweeps: one scenario run once per combination of values, on several worker processes.
+
+``python -m orchestrator sweep SCENARIO --vary KEY=[V1, V2, ...] [--vary ...] [--set ...] [--workers N]``
+
+Every ``--vary`` names a key as ``--set`` does and a YAML list of values; the variants are all combinations, in
+the order given (the last key varies fastest). Each variant is the run ``python -m orchestrator run`` would make
+with the same ``--set`` arguments (so the same seed gives the same result.csv), written to ``OUT/NNN/``; the
+report picture is off unless ``--report``. Every variant is checked (scenario keys, ports, parameters) before
+the first one runs, so a bad value stops the sweep with nothing run. ``OUT/sweep.csv`` has one row per
+finished variant, in variant order: the varied values, status, fall time, wall time and the gait metrics per
+intended speed (``metric@speed``); it is rewritten as each variant finishes, so an interrupted sweep keeps what
+it finished.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from orchestrator.errors import ScenarioError, UserError
+
+TABLE = "sweep.csv"
+RUN_COLUMNS = ["status", "end_time", "fall_time", "wall_time", "realtime_factor", "reason", "folder"]
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One --vary: a key and its values, each as the text a --set takes."""
+    key: str
+    values: list[str]
+
+
+@dataclass(frozen=True)
+class Variant:
+    index: int
+    sets: list[str]       # KEY=VALUE of every axis, in axis order
+    values: list[str]     # the values alone, for the table
+
+    @property
+    def folder(self) -> str:
+        return f"{self.index:03d}"
+
+    @property
+    def label(self) -> str:
+        return ", ".join(self.sets)
+
+
+def parse_axis(text: str) -> Axis:
+    """``KEY=[V1, V2, ...]`` (a YAML list, at least one value) into an Axis."""
+    origin = f"--vary {text}"
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    expected = "KEY=[V1, V2, ...], e.g. controllers.knee.parameters.body_mass=[60, 75, 90]"
+    if not sep or not key:
+        raise ScenarioError(origin, "(argument)", "no '=' in the assignment", expected)
+    try:
+        values = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(origin, key, f"the values are not YAML ({exc.problem})", expected) from None
+    if not isinstance(values, list) or not values:
+        raise ScenarioError(origin, key, "the values are not a non-empty list", expected)
+    return Axis(key, [_set_text(v) for v in values])
+
+
+def _set_text(value: Any) -> str:
+    """A value as --set text that reads back as the same YAML value."""
+    if isinstance(value, str):
+        return value
+    return yaml.safe_dump(value, default_flow_style=True, width=10**9).strip().removesuffix("...").strip()
+
+
+def variants(axes: list[Axis]) -> list[Variant]:
+    keys = [axis.key for axis in axes]
+    if len(set(keys)) != len(keys):
+        twice = next(k for k in keys if keys.count(k) > 1)
+        raise ScenarioError(f"--vary {twice}=...", twice, "varied twice", "each key in one --vary")
+    combos = itertools.product(*(axis.values for axis in axes))
+    return [Variant(i, [f"{k}={v}" for k, v in zip(keys, combo)], list(combo)) for i, combo in enumerate(combos)]
+
+
+def check_variants(scenario: Path, base_sets: list[str], controllers: list[str], todo: list[Variant]) -> str:
+    """Loads and wires every variant (opening its FMUs) as a run would; a problem is a UserError naming the
+    variant. Returns the scenario's name."""
+    from orchestrator.runner import cleanup, prepare
+    from orchestrator.scenario import load
+
+    name = ""
+    for variant in todo:
+        try:
+            loaded = load(scenario, [*base_sets, *variant.sets], controllers)
+            cleanup(prepare(loaded))
+        except UserError as exc:
+            raise UserError(f"sweep variant {variant.folder} ({variant.label}): {exc}") from None
+        name = loaded.name
+    return name
+
+
+def run_variant(scenario: str, out: str, sets: list[str], controllers: list[str]) -> dict[str, Any]:
+    """One variant in a worker process: run_scenario's summary (a UserError becomes a failed summary)."""
+    from orchestrator.runner import failure_summary, run_scenario
+
+    try:
+        return run_scenario(Path(scenario), Path(out), sets, controllers, progress=False)
+    except UserError as exc:
+        return failure_summary(str(exc))
+
+
+def table_row(variant: Variant, summary: dict[str, Any]) -> dict[str, Any]:
+    row: dict[str, Any] = {"variant": variant.folder}
+    row.update({s.partition("=")[0]: v for s, v in zip(variant.sets, variant.values)})
+    for column in RUN_COLUMNS:
+        row[column] = variant.folder if column == "folder" else summary.get(column)
+    for speed, values in sorted((summary.get("metrics") or {}).items()):
+        for metric, value in values.items():
+            row[f"{metric}@{speed}"] = value
+    return row
+
+
+def write_table(path: Path, rows: dict[int, dict[str, Any]]) -> None:
+    """All finished rows in variant order; the columns are the union (a fallen run has fewer speeds)."""
+    ordered = [rows[i] for i in sorted(rows)]
+    columns: list[str] = []
+    for row in ordered:
+        columns += [c for c in row if c not in columns]
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=columns, restval="")
+        writer.writeheader()
+        for row in ordered:
+            writer.writerow({k: "" if v is None else v for k, v in row.items()})
+    os.replace(tmp, path)
+
+
+def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: list[str] | None = None,
+              controllers: list[str] | None = None, workers: int | None = None, report: bool = False,
+              on_done: Callable[[Variant, dict[str, Any], int, int], None] | None = None
+              ) -> tuple[Path, list[dict[str, Any]]]:
+    """Checks and runs every variant; returns the sweep folder and the table rows in variant order.
+    ``on_done(variant, summary, finished, total)`` is called as each variant finishes."""
+    base = ([] if report else ["report=false"]) + list(sets or [])
+    swaps = list(controllers or [])
+    todo = variants(axes)
+    name = check_variants(scenario, base, swaps, todo)
+    target = out if out is not None else Path("results") / f"{name}_sweep"
+    target.mkdir(parents=True, exist_ok=True)
+    count = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+    rows: dict[int, dict[str, Any]] = {}
+    context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no inherited FMU state
+    with ProcessPoolExecutor(max_workers=count, mp_context=context) as pool:
+        pending: dict[Future[dict[str, Any]], Variant] = {
+            pool.submit(run_variant, str(scenario), str(target / v.folder), [*base, *v.sets], swaps): v
+            for v in todo}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    variant = pending.pop(future)
+                    try:
+                        summary = future.result()
+                    except Exception as exc:  # the worker died (e.g. a crash inside an FMU)
+                        summary = {"status": "failed", "reason": f"worker process failed: {exc}"}
+                    rows[variant.index] = table_row(variant, summary)
+                    write_table(target / TABLE, rows)
+                    if on_done is not None:
+                        on_done(variant, summary, len(rows), len(todo))
+        except KeyboardInterrupt:
+            for future in pending:
+                future.cancel()
+            write_table(target / TABLE, rows)
+            raise
+    return target, [rows[i] for i in sorted(rows)]
