@@ -74,12 +74,18 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"[{finished}/{total}] {variant.folder} {variant.label}: {summary.get('status')}{fell}{timing}",
               flush=True)
 
-    out, rows = run_sweep(args.scenario, axes, args.out, args.sets, args.controllers, args.workers, args.report,
-                          on_done=done)
+    try:
+        result = run_sweep(args.scenario, axes, args.out, args.sets, args.controllers, args.workers, args.report,
+                           on_done=done)
+    except KeyboardInterrupt:  # before the first variant ran
+        print("sweep: interrupted by the user before any variant ran", file=sys.stderr)
+        return 1
+    rows = result.rows
     counts = {s: sum(r["status"] == s for r in rows) for s in ("completed", "fell", "failed")}
-    print(f"sweep: {len(rows)} variants, {counts['completed']} completed, {counts['fell']} fell, "
-          f"{counts['failed']} failed; table in {out / TABLE}")
-    return 0 if counts["completed"] == len(rows) else 1
+    stopped = f" (interrupted by the user: {result.total - len(rows)} not run)" if result.interrupted else ""
+    print(f"sweep: {len(rows)} of {result.total} variants, {counts['completed']} completed, {counts['fell']} fell, "
+          f"{counts['failed']} failed{stopped}; table in {result.folder / TABLE}")
+    return 0 if counts["completed"] == result.total else 1
 
 
 def _validate(args: argparse.Namespace) -> int:

@@ -18,6 +18,7 @@ import csv
 import itertools
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -104,14 +105,39 @@ def check_variants(scenario: Path, base_sets: list[str], controllers: list[str],
     return name
 
 
+# Ctrl-C reaches the workers too (one process group). A worker's run in progress ends as an interrupted run (the
+# master catches KeyboardInterrupt and keeps its results); variants the worker would start after it are not run.
+_stopping = False
+_running = False
+NOT_RUN = "not run"
+
+
+def _on_interrupt(signum: int, frame: Any) -> None:
+    global _stopping
+    _stopping = True
+    if _running:
+        raise KeyboardInterrupt
+
+
+def worker_setup() -> None:
+    signal.signal(signal.SIGINT, _on_interrupt)
+
+
 def run_variant(scenario: str, out: str, sets: list[str], controllers: list[str]) -> dict[str, Any]:
-    """One variant in a worker process: run_scenario's summary (a UserError becomes a failed summary)."""
+    """One variant in a worker process: run_scenario's summary (a UserError becomes a failed summary); after a
+    Ctrl-C, {"status": NOT_RUN}."""
+    global _running
     from orchestrator.runner import failure_summary, run_scenario
 
+    if _stopping:
+        return {"status": NOT_RUN}
+    _running = True
     try:
         return run_scenario(Path(scenario), Path(out), sets, controllers, progress=False)
     except UserError as exc:
         return failure_summary(str(exc))
+    finally:
+        _running = False
 
 
 def table_row(variant: Variant, summary: dict[str, Any]) -> dict[str, Any]:
@@ -140,12 +166,20 @@ def write_table(path: Path, rows: dict[int, dict[str, Any]]) -> None:
     os.replace(tmp, path)
 
 
+@dataclass
+class SweepResult:
+    folder: Path
+    rows: list[dict[str, Any]]  # the finished variants' table rows, in variant order
+    total: int                  # variants in the sweep
+    interrupted: bool           # stopped by the user (Ctrl-C) before all finished
+
+
 def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: list[str] | None = None,
               controllers: list[str] | None = None, workers: int | None = None, report: bool = False,
-              on_done: Callable[[Variant, dict[str, Any], int, int], None] | None = None
-              ) -> tuple[Path, list[dict[str, Any]]]:
-    """Checks and runs every variant; returns the sweep folder and the table rows in variant order.
-    ``on_done(variant, summary, finished, total)`` is called as each variant finishes."""
+              on_done: Callable[[Variant, dict[str, Any], int, int], None] | None = None) -> SweepResult:
+    """Checks and runs every variant. ``on_done(variant, summary, finished, total)`` is called as each variant
+    finishes. On Ctrl-C the variants not started are dropped, the running ones end as interrupted runs (their
+    workers get the signal too) and are tabulated with the others."""
     base = ([] if report else ["report=false"]) + list(sets or [])
     swaps = list(controllers or [])
     todo = variants(axes)
@@ -154,27 +188,37 @@ def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: l
     target.mkdir(parents=True, exist_ok=True)
     count = max(1, min(workers or os.cpu_count() or 1, len(todo)))
     rows: dict[int, dict[str, Any]] = {}
-    context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no inherited FMU state
-    with ProcessPoolExecutor(max_workers=count, mp_context=context) as pool:
-        pending: dict[Future[dict[str, Any]], Variant] = {
-            pool.submit(run_variant, str(scenario), str(target / v.folder), [*base, *v.sets], swaps): v
-            for v in todo}
+    interrupted = False
+
+    def finished(variant: Variant, future: Future[dict[str, Any]]) -> None:
         try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    variant = pending.pop(future)
-                    try:
-                        summary = future.result()
-                    except Exception as exc:  # the worker died (e.g. a crash inside an FMU)
-                        summary = {"status": "failed", "reason": f"worker process failed: {exc}"}
-                    rows[variant.index] = table_row(variant, summary)
-                    write_table(target / TABLE, rows)
-                    if on_done is not None:
-                        on_done(variant, summary, len(rows), len(todo))
-        except KeyboardInterrupt:
-            for future in pending:
-                future.cancel()
-            write_table(target / TABLE, rows)
-            raise
-    return target, [rows[i] for i in sorted(rows)]
+            summary = future.result()
+        except Exception as exc:  # the worker died (a crash inside an FMU, or interrupted while starting)
+            summary = {"status": "failed", "reason": f"worker process failed: {type(exc).__name__}: {exc}"}
+        if summary.get("status") == NOT_RUN:
+            return
+        rows[variant.index] = table_row(variant, summary)
+        write_table(target / TABLE, rows)
+        if on_done is not None:
+            on_done(variant, summary, len(rows), len(todo))
+
+    context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no inherited FMU state
+    try:
+        with ProcessPoolExecutor(max_workers=count, mp_context=context, initializer=worker_setup) as pool:
+            pending: dict[Future[dict[str, Any]], Variant] = {
+                pool.submit(run_variant, str(scenario), str(target / v.folder), [*base, *v.sets], swaps): v
+                for v in todo}
+            try:
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        finished(pending.pop(future), future)
+            except KeyboardInterrupt:
+                interrupted = True
+                running = [(future, variant) for future, variant in pending.items() if not future.cancel()]
+                for future, variant in running:  # cancel everything first: a worker that frees up takes no more
+                    finished(variant, future)
+    except KeyboardInterrupt:  # a second Ctrl-C while the running variants end: keep what finished
+        interrupted = True
+    write_table(target / TABLE, rows)
+    return SweepResult(target, [rows[i] for i in sorted(rows)], len(todo), interrupted)

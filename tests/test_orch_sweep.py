@@ -57,8 +57,9 @@ def test_variants_are_all_combinations_last_key_fastest() -> None:
 
 def test_every_variant_is_the_single_run_with_its_sets(first_order: Path, tmp_path: Path) -> None:
     axes = [parse_axis("controllers.ctrl.parameters.K=[1.0, 4.0]"), parse_axis("plant.parameters.a=[2.0, 5.0]")]
-    folder, rows = run_sweep(first_order, axes, tmp_path / "sweep", workers=2)
-    assert folder == tmp_path / "sweep"
+    result = run_sweep(first_order, axes, tmp_path / "sweep", workers=2)
+    folder, rows = result.folder, result.rows
+    assert folder == tmp_path / "sweep" and (result.total, result.interrupted) == (4, False)
     table = read_table(folder / "sweep.csv")
     assert [r["variant"] for r in table] == ["000", "001", "002", "003"]
     assert [(r["controllers.ctrl.parameters.K"], r["plant.parameters.a"]) for r in table] == \
@@ -97,7 +98,7 @@ def test_a_failing_variant_is_a_row_and_the_exit_code(first_order: Path, tmp_pat
     assert "exceeds x_max" in table[1]["reason"]
     assert (out / "001" / "summary.json").exists()
     printed = capsys.readouterr().out
-    assert "2 variants, 1 completed, 0 fell, 1 failed" in printed
+    assert "2 of 2 variants, 1 completed, 0 fell, 1 failed" in printed
 
 
 def test_workers_must_be_positive(first_order: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -108,8 +109,9 @@ def test_workers_must_be_positive(first_order: Path, capsys: pytest.CaptureFixtu
 def test_the_table_carries_each_variants_gait_metrics(tmp_path: Path) -> None:
     product_fmu("plant"), product_fmu("damping_knee")
     axes = [parse_axis("controllers.knee.parameters.stance_flexion_gain=[0, 500]")]
-    folder, rows = run_sweep(ROOT / "scenarios" / "walk_40s_damping.yaml", axes, tmp_path / "sweep",
-                             sets=["stop_time=9"], workers=2)
+    result = run_sweep(ROOT / "scenarios" / "walk_40s_damping.yaml", axes, tmp_path / "sweep",
+                       sets=["stop_time=9"], workers=2)
+    folder, rows = result.folder, result.rows
     table = read_table(folder / "sweep.csv")
     for row in table:
         metrics = json.loads((folder / row["folder"] / "summary.json").read_text())["metrics"]
@@ -117,3 +119,20 @@ def test_the_table_carries_each_variants_gait_metrics(tmp_path: Path) -> None:
         for name, value in metrics["1.10"].items():
             assert float(row[f"{name}@1.10"]) == pytest.approx(value, rel=1e-12)
     assert {r["status"] for r in rows} == {"completed"}
+
+
+def test_after_ctrl_c_a_worker_ends_its_run_and_starts_no_other(first_order: Path, tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    from orchestrator import sweep
+
+    monkeypatch.setattr(sweep, "_stopping", False)
+    monkeypatch.setattr(sweep, "_running", True)
+    with pytest.raises(KeyboardInterrupt):  # a run in progress: the master's KeyboardInterrupt handling ends it
+        sweep._on_interrupt(2, None)
+    assert sweep._stopping
+    monkeypatch.setattr(sweep, "_running", False)
+    sweep._on_interrupt(2, None)  # idle: no exception in the worker's queue loop
+    summary = sweep.run_variant(str(first_order), str(tmp_path / "000"), [], [])
+    assert summary == {"status": sweep.NOT_RUN} and not (tmp_path / "000").exists()
+    monkeypatch.setattr(sweep, "_stopping", False)
+    assert sweep.run_variant(str(first_order), str(tmp_path / "000"), [], [])["status"] == "completed"
