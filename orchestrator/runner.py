@@ -16,7 +16,6 @@ from orchestrator.fmu import FmuFile, open_fmu
 from orchestrator.master import Master, RunResult
 from orchestrator.progress import Progress
 from orchestrator.recorder import Recorder
-from orchestrator.report import write_report
 from orchestrator.scenario import Scenario, load, resolved_yaml
 from orchestrator.wiring import PLANT, Plan, plan
 
@@ -129,6 +128,8 @@ def run_plan(run: Plan, out_dir: Path, progress: bool | None = None) -> dict[str
     write_summary(out_dir / "summary.json", summary)
     if scenario.report:
         try:
+            from orchestrator.report import write_report  # matplotlib: imported only when a report is drawn
+
             summary["report_panels"] = write_report(out_dir / "report.png", data,
                                                     f"{scenario.name}: {result.status}")
         except Exception as exc:

@@ -14,7 +14,6 @@ from collections import deque
 from typing import Any
 
 import numpy as np
-from scipy import signal as sps
 
 
 class Stage:
@@ -73,6 +72,14 @@ class Saturate(Stage):
         return min(max(x, self.low), self.high)
 
 
+def scipy_signal() -> Any:
+    """scipy.signal, imported when a filter stage is made: the import takes most of a second, which every run
+    without a filter (and every sweep worker) would pay at start."""
+    from scipy import signal
+
+    return signal
+
+
 class Filter(Stage):
     """A discrete IIR filter b/a run one sample at a time (direct form II transposed, as lfilter)."""
 
@@ -81,12 +88,13 @@ class Filter(Stage):
         self.a = np.asarray(a, dtype=float) / a[0]
         self.initial = initial
         self.z: np.ndarray | None = None
+        self.sps = scipy_signal()
 
     def __call__(self, t: float, x: float) -> float:
         if self.z is None:
-            zi = sps.lfilter_zi(self.b, self.a) if len(self.a) > 1 else np.zeros(0)
+            zi = self.sps.lfilter_zi(self.b, self.a) if len(self.a) > 1 else np.zeros(0)
             self.z = zi * x if self.initial == "steady" else np.zeros_like(zi)
-        y, self.z = sps.lfilter(self.b, self.a, [x], zi=self.z)
+        y, self.z = self.sps.lfilter(self.b, self.a, [x], zi=self.z)
         return float(y[0])
 
 
@@ -141,7 +149,7 @@ def make_stage(spec: dict[str, Any], step: float, seed: int, signal: str, index:
         if spec["cutoff_hz"] >= nyquist:
             raise ValueError(f"butterworth cutoff {spec['cutoff_hz']} Hz is not below the Nyquist frequency "
                              f"{nyquist} Hz")
-        b, a = sps.butter(spec.get("order", 2), spec["cutoff_hz"], fs=1.0 / step)
+        b, a = scipy_signal().butter(spec.get("order", 2), spec["cutoff_hz"], fs=1.0 / step)
         return Filter(b, a, spec.get("initial", "steady"))
     if kind == "delay":
         return Delay(spec["samples"])

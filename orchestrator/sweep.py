@@ -89,19 +89,29 @@ def variants(axes: list[Axis]) -> list[Variant]:
 
 
 def check_variants(scenario: Path, base_sets: list[str], controllers: list[str], todo: list[Variant]) -> str:
-    """Loads and wires every variant (opening its FMUs) as a run would; a problem is a UserError naming the
-    variant. Returns the scenario's name."""
-    from orchestrator.runner import cleanup, prepare
+    """Loads and wires every variant as a run would (scenario keys, ports, parameters, steps); a problem is a
+    UserError naming the variant. Each distinct set of FMU files is opened once. Returns the scenario's name."""
+    from orchestrator.runner import open_fmus
     from orchestrator.scenario import load
+    from orchestrator.wiring import plan
 
+    opened: dict[tuple[str, ...], tuple[Any, dict[str, Any]]] = {}
     name = ""
-    for variant in todo:
-        try:
-            loaded = load(scenario, [*base_sets, *variant.sets], controllers)
-            cleanup(prepare(loaded))
-        except UserError as exc:
-            raise UserError(f"sweep variant {variant.folder} ({variant.label}): {exc}") from None
-        name = loaded.name
+    try:
+        for variant in todo:
+            try:
+                loaded = load(scenario, [*base_sets, *variant.sets], controllers)
+                files = (str(loaded.plant_fmu), *(f"{n}={c.fmu}" for n, c in sorted(loaded.controllers.items())))
+                if files not in opened:
+                    opened[files] = open_fmus(loaded)
+                plan(loaded, *opened[files])
+            except UserError as exc:
+                raise UserError(f"sweep variant {variant.folder} ({variant.label}): {exc}") from None
+            name = loaded.name
+    finally:
+        for plant, controller_files in opened.values():
+            for fmu in [plant, *controller_files.values()]:
+                fmu.cleanup()
     return name
 
 
