@@ -21,6 +21,9 @@ typedef struct {
     double lift_gain, lift_speed; /* F_lift = gain k_p (lift_speed - v_target) cos(...) */
     double stop_lift_speed;       /* extra lift during the stop step, as a speed deficit (m/s) */
     double stand_brake;           /* F_x = -stand_brake qd1 when standing and stopping (N s/m) */
+    double stop_max_speed;        /* walk ends above this intended speed: slow down before the stop step (m/s; 0: never) */
+    double stop_slow_speed;       /* the intended speed while slowing down to stop (m/s) */
+    int stop_slowing_strides;     /* at most this many strides of slowing down before the stop step */
     double hip_stiffness_walk, hip_stiffness_stand, hip_damping;
     double trunk_lean_walk;       /* theta_t reference while walking (rad) */
     double trunk_stiffness_walk, trunk_stiffness_stand, trunk_damping_walk, trunk_damping_stand;
@@ -38,6 +41,7 @@ typedef struct {
     int hip_template;
     double template_start;        /* time the current hip template started (s) */
     double cycle_time_estimate;   /* t~_cyc (s) */
+    int slowing_strides;          /* strides of slowing down since walk ended */
     double stride_estimate;       /* x~_cyc (m) */
     double speed_at_last_strike;  /* v_i at the previous residual heel strike */
     double speed_target, speed_target_previous;

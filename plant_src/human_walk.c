@@ -69,6 +69,7 @@ void human_walk_start(const HumanParams *hp, HumanWalkState *s, double t, int wa
     double v = speed > 0.1 ? speed : 0.1;
     s->stride_estimate = hp->stride_initial;
     s->cycle_time_estimate = s->stride_estimate / v;
+    s->slowing_strides = 0;
     s->k_thrust = hp->k_thrust_initial;
     s->accel_force = 0.0;
     s->speed_at_last_strike = s->speed_target = s->speed_target_previous = walking ? speed : 0.0;
@@ -275,8 +276,15 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
         /* a heel strike loads the heel: a toe brushing the ground in swing is not one */
         int strike = s->foot_airborne && foot->heel_force >= hp->strike_force;
         if (strike && t - s->residual_entry >= guard) {
-            int previous = s->residual;
-            residual_heel_strike(hp, s, t, speed, foot->heel_x);
+            int previous = s->residual, stopping;
+            /* walk ended at an intended speed above stop_max_speed: slow down first (the intended speed capped
+               at stop_slow_speed) until a stride is no faster than stop_max_speed, for at most
+               stop_slowing_strides strides; then the stop step */
+            int slow_down = !walk && hp->stop_max_speed > 0.0 && speed > hp->stop_max_speed;
+            residual_heel_strike(hp, s, t, slow_down ? fmin(speed, hp->stop_slow_speed) : speed, foot->heel_x);
+            stopping = !walk && (!slow_down || previous != RESIDUAL_CYCLE || s->cycle_speed <= hp->stop_max_speed ||
+                                 s->slowing_strides >= hp->stop_slowing_strides);
+            s->slowing_strides = !walk && !stopping ? s->slowing_strides + 1 : 0;
             s->foot_airborne = 0;
             s->residual_entry = t;
             if (previous == RESIDUAL_STOP && !walk) {
@@ -287,11 +295,11 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
                 report(log, log_context, t, "stops: residual heel strike after the stop step", s);
                 changed = 1;
             } else {
-                s->residual = walk ? RESIDUAL_CYCLE : RESIDUAL_STOP;
-                start_template(s, walk ? TEMPLATE_CYCLE : TEMPLATE_STOP, t);
+                s->residual = stopping ? RESIDUAL_STOP : RESIDUAL_CYCLE;
+                start_template(s, stopping ? TEMPLATE_STOP : TEMPLATE_CYCLE, t);
                 if (s->intact == INTACT_STANCE) s->intact = INTACT_DOUBLE_SUPPORT; /* lift-off guard runs on */
                 report(log, log_context, t, walk ? "residual heel strike, next cycle" :
-                       "residual heel strike, stop step", s);
+                       stopping ? "residual heel strike, stop step" : "residual heel strike, slowing down to stop", s);
                 changed = 1;
             }
         }

@@ -63,6 +63,9 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->lift_speed = r[VR_human_lift_speed];
     h->stop_lift_speed = r[VR_human_lift_stop_speed];
     h->stand_brake = r[VR_human_brake_damping];
+    h->stop_max_speed = r[VR_human_stop_max_speed];
+    h->stop_slow_speed = r[VR_human_stop_slow_speed];
+    h->stop_slowing_strides = inst->s.i[VR_human_stop_slowing_strides];
     h->hip_stiffness_walk = r[VR_human_hip_stiffness_walk];
     h->hip_stiffness_stand = r[VR_human_hip_stiffness_stand];
     h->hip_damping = r[VR_human_hip_damping];

@@ -22,14 +22,14 @@ STRIKE_FORCE = 36.8  # N: 0.05 body weights
 
 
 def walk_scenario(tmp_path: Path, name: str, speed: float, stop_time: float, *, stop_at: float | None = None,
-                  interface: str = "model_exchange") -> Path:
+                  interface: str = "model_exchange", parameters: dict[str, float] | None = None) -> Path:
     walk = [{"at": 0.0, "value": False}, {"at": 1.0, "value": True}]
     if stop_at is not None:
         walk.append({"at": stop_at, "value": False})
     data = {
         "name": name,
         "plant": {"fmu": str(product_fmu("plant")), "interface": interface, "relative_tolerance": 1e-6,
-                  "parameters": {"knee.device": 1, "init.mode": 1}},
+                  "parameters": {"knee.device": 1, "init.mode": 1, **(parameters or {})}},
         "controllers": {"knee": {"fmu": str(product_fmu("damping_knee"))}},
         "sensors": {"knee_angle": [{"type": "quantize", "counts_per_rev": 4096}]},
         "intent": {"walk": walk, "speed_cmd": [{"at": 0.0, "value": speed}]},
@@ -140,6 +140,32 @@ def test_walk_and_stop_follow_the_state_machine_and_end_standing_still(tmp_path:
     assert np.max(np.abs(data["qd.trunk_y"][end])) < 0.01
     assert np.all(data["hip_y"][end] > 0.88)
     assert np.all(data["contact.heel.normal_force"][end] + data["contact.ball.normal_force"][end] > 100.0)
+
+
+@pytest.mark.parametrize("slow_down", [True, False])
+def test_a_stop_from_1_4_slows_down_first_and_ends_standing(tmp_path: Path, slow_down: bool) -> None:
+    """Walk ends at 1.4 m/s: strides at human.stop.slow_speed until one is no faster than human.stop.max_speed
+    (1.1 m/s), then the stop step. The stop step straight from 1.4 m/s (max_speed 0) falls."""
+    stop_at = 16.0
+    parameters = {} if slow_down else {"human.stop.max_speed": 0.0}
+    summary, data = run(walk_scenario(tmp_path, "stop14", 1.4, 26.0, stop_at=stop_at, parameters=parameters),
+                        tmp_path / "out")
+    if not slow_down:
+        assert summary["status"] == "fell"
+        return
+    assert summary["status"] == "completed", summary["reason"]
+    time, states = data["time"], data["human_state"]
+    stop_step = time[np.argmax((time > stop_at) & np.isin(states, (131, 132, 134)))]
+    strikes = heel_strikes(data)
+    slowing = strikes[(strikes > stop_at) & (strikes < stop_step - 0.05)]
+    assert len(slowing) >= 1  # at least one stride of slowing down before the stop step
+    last = strikes[strikes < stop_step + 0.05][-2:]  # the stride that ended where the stop step began
+    stride_speed = float(np.interp(last[1], time, data["hip_x"]) - np.interp(last[0], time, data["hip_x"])) / \
+        (last[1] - last[0])
+    assert stride_speed <= 1.15
+    end = time > 24.0
+    assert np.all(states[end] == 0)
+    assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.02 and np.all(data["hip_y"][end] > 0.88)
 
 
 @pytest.mark.parametrize("speed, strides", [(0.8, 18), (1.4, 25)])
