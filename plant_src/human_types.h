@@ -22,6 +22,7 @@ typedef struct {
     double stop_lift_speed;       /* extra lift during the stop step, as a speed deficit (m/s) */
     double stand_brake;           /* F_x = -stand_brake qd1 when standing and stopping (N s/m) */
     double stop_max_speed;        /* walk ends above this intended speed: slow down before the stop step (m/s; 0: never) */
+    int accelerate_once;          /* eq. 2 against the last stride's target while the target rises */
     double stop_slow_speed;       /* the intended speed while slowing down to stop (m/s) */
     int stop_slowing_strides;     /* at most this many strides of slowing down before the stop step */
     double hip_stiffness_walk, hip_stiffness_stand, hip_damping;

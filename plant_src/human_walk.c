@@ -221,7 +221,11 @@ static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, doubl
         s->speed_target_previous = s->speed_target;
         s->speed_target = v_target;
         if (v_target > 0.05) {
-            delta_energy = 0.5 * hp->body_mass * (v_target * v_target - v_x * v_x);
+            /* eq. 2 against the target the last stride was given while the target rises: the accelerate force
+               below supplies the rise, which eq. 2 against the new target would add to K_thrust as well */
+            double v_tracked = hp->accelerate_once && v_target > s->speed_target_previous &&
+                                       s->speed_target_previous > 0.05 ? s->speed_target_previous : v_target;
+            delta_energy = 0.5 * hp->body_mass * (v_tracked * v_tracked - v_x * v_x);
             s->k_thrust += hp->k_thrust_adaptation * delta_energy / (0.5 * s->stride_estimate * v_target * v_target);
             if (s->k_thrust < 0.0) s->k_thrust = 0.0;
             if (s->k_thrust > hp->k_thrust_max) s->k_thrust = hp->k_thrust_max;

@@ -64,6 +64,7 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->stop_lift_speed = r[VR_human_lift_stop_speed];
     h->stand_brake = r[VR_human_brake_damping];
     h->stop_max_speed = r[VR_human_stop_max_speed];
+    h->accelerate_once = inst->s.b[VR_human_thrust_accelerate_once];
     h->stop_slow_speed = r[VR_human_stop_slow_speed];
     h->stop_slowing_strides = inst->s.i[VR_human_stop_slowing_strides];
     h->hip_stiffness_walk = r[VR_human_hip_stiffness_walk];

@@ -168,6 +168,30 @@ def test_a_stop_from_1_4_slows_down_first_and_ends_standing(tmp_path: Path, slow
     assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.02 and np.all(data["hip_y"][end] > 0.88)
 
 
+@pytest.mark.parametrize("accelerate_once", [True, False])
+def test_a_speed_up_to_1_4_adds_its_energy_once(tmp_path: Path, accelerate_once: bool) -> None:
+    """A ramp 1.1 -> 1.4 m/s over 5-8 s. With human.thrust.accelerate_once the accelerate force alone supplies
+    the rise: K_thrust climbs by less than a tenth, and the walker holds 1.4 m/s. With the paper's eq. 2 against the new
+    target the rise goes into K_thrust as well: K_thrust climbs by a quarter, and the gait falls."""
+    path = walk_scenario(tmp_path, "speed_up", 1.1, 25.0,
+                         parameters={"human.thrust.accelerate_once": accelerate_once})
+    data = yaml.safe_load(path.read_text())
+    data["intent"]["speed_cmd"].append({"ramp": [5.0, 8.0], "value": 1.4})
+    path.write_text(yaml.safe_dump(data))
+    summary, result = run(path, tmp_path / "out")
+    time, k_thrust = result["time"], result["k_thrust"]
+    at_start = float(np.interp(5.0, time, k_thrust))
+    during = k_thrust[(time > 5.0) & (time < 12.0)]
+    if accelerate_once:
+        assert np.max(during) <= 1.1 * at_start
+        assert summary["status"] == "completed", summary["reason"]
+        strikes = heel_strikes(result)
+        assert stride_speed_after(result, strikes[strikes > 8.0], skip=5) == pytest.approx(1.4, rel=0.05)
+    else:
+        assert np.max(during) >= 1.25 * at_start
+        assert summary["status"] == "fell"
+
+
 @pytest.mark.parametrize("speed, strides", [(0.8, 18), (1.4, 25)])
 def test_steady_walking_for_30_s(tmp_path: Path, speed: float, strides: int) -> None:
     summary, data = run(walk_scenario(tmp_path, f"walk{speed}", speed, 31.0), tmp_path / "out")
