@@ -61,13 +61,13 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from orchestrator.sweep import TABLE, parse_axis, run_sweep
+    from orchestrator.sweep import TABLE, Variant, parse_axis, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers {args.workers}: expected a whole number >= 1")
     axes = [parse_axis(text) for text in args.axes]
 
-    def done(variant: Any, summary: dict[str, Any], finished: int, total: int) -> None:
+    def done(variant: Variant, summary: dict[str, Any], finished: int, total: int) -> None:
         wall = summary.get("wall_time")
         timing = f" in {wall:.2f} s wall" if isinstance(wall, (int, float)) else ""
         fell = f" at {summary['fall_time']:.3f} s" if summary.get("fall_time") is not None else ""

@@ -48,8 +48,7 @@ def prepare(scenario: Scenario) -> Plan:
     try:
         run_plan = plan(scenario, plant, controllers)
     except BaseException:
-        for fmu in [plant, *controllers.values()]:
-            fmu.cleanup()
+        close_fmus(plant, controllers)
         raise
     for name in metrics.METRIC_SIGNALS:  # the gait metrics need these even if not asked for
         if name not in run_plan.record and name in plant.ports and plant.ports[name].type in ("Real", "Boolean"):
@@ -139,9 +138,13 @@ def run_plan(run: Plan, out_dir: Path, progress: bool | None = None) -> dict[str
     return summary
 
 
-def cleanup(run: Plan) -> None:
-    for fmu in [run.plant, *(c.fmu for c in run.controllers.values())]:
+def close_fmus(plant: FmuFile, controllers: dict[str, FmuFile]) -> None:
+    for fmu in [plant, *controllers.values()]:
         fmu.cleanup()
+
+
+def cleanup(run: Plan) -> None:
+    close_fmus(run.plant, {name: c.fmu for name, c in run.controllers.items()})
 
 
 def run_scenario(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,

@@ -91,11 +91,12 @@ def variants(axes: list[Axis]) -> list[Variant]:
 def check_variants(scenario: Path, base_sets: list[str], controllers: list[str], todo: list[Variant]) -> str:
     """Loads and wires every variant as a run would (scenario keys, ports, parameters, steps); a problem is a
     UserError naming the variant. Each distinct set of FMU files is opened once. Returns the scenario's name."""
-    from orchestrator.runner import open_fmus
+    from orchestrator.fmu import FmuFile
+    from orchestrator.runner import close_fmus, open_fmus
     from orchestrator.scenario import load
     from orchestrator.wiring import plan
 
-    opened: dict[tuple[str, ...], tuple[Any, dict[str, Any]]] = {}
+    opened: dict[tuple[str, ...], tuple[FmuFile, dict[str, FmuFile]]] = {}
     name = ""
     try:
         for variant in todo:
@@ -109,9 +110,8 @@ def check_variants(scenario: Path, base_sets: list[str], controllers: list[str],
                 raise UserError(f"sweep variant {variant.folder} ({variant.label}): {exc}") from None
             name = loaded.name
     finally:
-        for plant, controller_files in opened.values():
-            for fmu in [plant, *controller_files.values()]:
-                fmu.cleanup()
+        for fmus in opened.values():
+            close_fmus(*fmus)
     return name
 
 
