@@ -25,6 +25,8 @@ typedef struct {
     int accelerate_once;          /* eq. 2 against the last stride's target while the target rises */
     double stop_slow_speed;       /* the intended speed while slowing down to stop (m/s) */
     int stop_slowing_strides;     /* at most this many strides of slowing down before the stop step */
+    double start_min_speed;       /* a walk started from standing below this intended speed starts at it (m/s; 0: off) */
+    int start_strides;            /* for this many residual strides after the start */
     double hip_stiffness_walk, hip_stiffness_stand, hip_damping;
     double trunk_lean_walk;       /* theta_t reference while walking (rad) */
     double trunk_stiffness_walk, trunk_stiffness_stand, trunk_damping_walk, trunk_damping_stand;
@@ -43,6 +45,7 @@ typedef struct {
     double template_start;        /* time the current hip template started (s) */
     double cycle_time_estimate;   /* t~_cyc (s) */
     int slowing_strides;          /* strides of slowing down since walk ended */
+    int start_strides_left;       /* residual strides left at human.start.min_speed after a start from standing */
     double stride_estimate;       /* x~_cyc (m) */
     double speed_at_last_strike;  /* v_i at the previous residual heel strike */
     double speed_target, speed_target_previous;

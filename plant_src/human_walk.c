@@ -70,6 +70,7 @@ void human_walk_start(const HumanParams *hp, HumanWalkState *s, double t, int wa
     s->stride_estimate = hp->stride_initial;
     s->cycle_time_estimate = s->stride_estimate / v;
     s->slowing_strides = 0;
+    s->start_strides_left = 0;
     s->k_thrust = hp->k_thrust_initial;
     s->accel_force = 0.0;
     s->speed_at_last_strike = s->speed_target = s->speed_target_previous = walking ? speed : 0.0;
@@ -259,6 +260,9 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
     int changed = 0, k;
     double guard = hp->min_state_time - 1e-12;
     if (foot->lowest_y > hp->foot_clearance - 1e-9) s->foot_airborne = 1;
+    if (s->top == HUMAN_STAND && walk) s->start_strides_left = hp->start_strides;
+    /* a start from standing: the first strides at no less than start_min_speed */
+    if (walk && s->start_strides_left > 0 && speed < hp->start_min_speed) speed = hp->start_min_speed;
 
     if (s->top == HUMAN_STAND) {
         if (walk) {
@@ -286,6 +290,7 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
                stop_slowing_strides strides; then the stop step */
             int slow_down = !walk && hp->stop_max_speed > 0.0 && speed > hp->stop_max_speed;
             residual_heel_strike(hp, s, t, slow_down ? fmin(speed, hp->stop_slow_speed) : speed, foot->heel_x);
+            if (s->start_strides_left > 0) s->start_strides_left--;
             stopping = !walk && (!slow_down || previous != RESIDUAL_CYCLE || s->cycle_speed <= hp->stop_max_speed ||
                                  s->slowing_strides >= hp->stop_slowing_strides);
             s->slowing_strides = !walk && !stopping ? s->slowing_strides + 1 : 0;
@@ -307,8 +312,11 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
                 changed = 1;
             }
         }
+        /* touchdown and lift-off on the domain their indicators enter (FMI 2.0: z <= 0): at the event the
+           root finder hands over a state with z = 0 exactly as often as not, and a strict test would defer
+           the transition to the next unrelated event */
         if (s->top == HUMAN_WALK && t - s->intact_entry >= guard) {
-            if (s->intact == INTACT_SWING && q[J_TRUNK_Y] < human_touchdown_height(hp)) {
+            if (s->intact == INTACT_SWING && q[J_TRUNK_Y] <= human_touchdown_height(hp)) {
                 double y = q[J_TRUNK_Y];
                 s->intact = INTACT_STANCE;
                 s->intact_entry = t;
@@ -323,7 +331,7 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
                 changed = 1;
             } else if (intact_in_stance(s)) {
                 double xp, yp, lp;
-                if (slip_force(s, hp->leg_length, q, qd, &xp, &yp, &lp) < 0.0) {
+                if (slip_force(s, hp->leg_length, q, qd, &xp, &yp, &lp) <= 0.0) {
                     s->intact = INTACT_SWING;
                     s->intact_entry = t;
                     report(log, log_context, t, "intact lift-off", s);

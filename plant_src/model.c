@@ -67,6 +67,8 @@ static void read_human_params(const FmuInstance *inst, PlantParams *p) {
     h->accelerate_once = inst->s.b[VR_human_thrust_accelerate_once];
     h->stop_slow_speed = r[VR_human_stop_slow_speed];
     h->stop_slowing_strides = inst->s.i[VR_human_stop_slowing_strides];
+    h->start_min_speed = r[VR_human_start_min_speed];
+    h->start_strides = inst->s.i[VR_human_start_strides];
     h->hip_stiffness_walk = r[VR_human_hip_stiffness_walk];
     h->hip_stiffness_stand = r[VR_human_hip_stiffness_stand];
     h->hip_damping = r[VR_human_hip_damping];

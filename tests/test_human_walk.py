@@ -171,8 +171,9 @@ def test_a_stop_from_1_4_slows_down_first_and_ends_standing(tmp_path: Path, slow
 @pytest.mark.parametrize("accelerate_once", [True, False])
 def test_a_speed_up_to_1_4_adds_its_energy_once(tmp_path: Path, accelerate_once: bool) -> None:
     """A ramp 1.1 -> 1.4 m/s over 5-8 s. With human.thrust.accelerate_once the accelerate force alone supplies
-    the rise: K_thrust climbs by less than a tenth, and the walker holds 1.4 m/s. With the paper's eq. 2 against the new
-    target the rise goes into K_thrust as well: K_thrust climbs by a quarter, and the gait falls."""
+    the rise: K_thrust climbs by less than a tenth, no stride is more than 5 % faster than 1.4 m/s, and the walker
+    holds 1.4 m/s. With the paper's eq. 2 against the new target the rise goes into K_thrust as well: K_thrust climbs
+    by a quarter and a stride overshoots 1.4 m/s by more than a tenth."""
     path = walk_scenario(tmp_path, "speed_up", 1.1, 25.0,
                          parameters={"human.thrust.accelerate_once": accelerate_once})
     data = yaml.safe_load(path.read_text())
@@ -182,14 +183,17 @@ def test_a_speed_up_to_1_4_adds_its_energy_once(tmp_path: Path, accelerate_once:
     time, k_thrust = result["time"], result["k_thrust"]
     at_start = float(np.interp(5.0, time, k_thrust))
     during = k_thrust[(time > 5.0) & (time < 12.0)]
+    assert summary["status"] == "completed", summary["reason"]
+    strikes = heel_strikes(result)
+    hip = np.interp(strikes, time, result["hip_x"])
+    fastest = float(np.max(np.diff(hip) / np.diff(strikes)))
     if accelerate_once:
         assert np.max(during) <= 1.1 * at_start
-        assert summary["status"] == "completed", summary["reason"]
-        strikes = heel_strikes(result)
+        assert fastest <= 1.05 * 1.4
         assert stride_speed_after(result, strikes[strikes > 8.0], skip=5) == pytest.approx(1.4, rel=0.05)
     else:
         assert np.max(during) >= 1.25 * at_start
-        assert summary["status"] == "fell"
+        assert fastest >= 1.1 * 1.4
 
 
 @pytest.mark.parametrize("speed, strides", [(0.8, 18), (1.4, 25)])
@@ -199,6 +203,47 @@ def test_steady_walking_for_30_s(tmp_path: Path, speed: float, strides: int) -> 
     strikes = heel_strikes(data)
     assert len(strikes) >= strides
     assert stride_speed_after(data, strikes, skip=5) == pytest.approx(speed, rel=0.05)
+
+
+def test_a_start_below_0_9_takes_its_first_strides_at_0_9(tmp_path: Path) -> None:
+    """A start from standing at 0.8 m/s: the intended speed is human.start.min_speed (0.9 m/s) for the first
+    human.start.strides residual strides, then speed_cmd; without the rule the first swing stubs the toe and falls."""
+    summary, data = run(walk_scenario(tmp_path, "start08", 0.8, 12.0), tmp_path / "out")
+    assert summary["status"] == "completed", summary["reason"]
+    time, target = data["time"], data["speed_target"]
+    assert np.max(target[(time > 1.0) & (time < 5.0)]) == pytest.approx(0.9, abs=1e-9)
+    assert np.all(np.abs(target[time > 9.0] - 0.8) < 1e-9)
+    strikes = heel_strikes(data)
+    assert stride_speed_after(data, strikes[strikes > 6.0], skip=1) == pytest.approx(0.8, rel=0.05)
+    summary, _ = run(walk_scenario(tmp_path, "start08_off", 0.8, 12.0, parameters={"human.start.min_speed": 0.0}),
+                     tmp_path / "out_off")
+    assert summary["status"] == "fell"
+
+
+def test_intact_touchdown_happens_where_its_indicator_crosses_zero(walk_1_1: tuple[dict, dict[str, np.ndarray]]) -> None:
+    """The SLIP touches down when the trunk height reaches l_p0 cos(alpha_p) (or when the 0.2 s guard after
+    lift-off ends, the trunk already lower). At the root of that event indicator the state handed to the event
+    update has the height exactly on the threshold: the transition must fire there, not at the next event."""
+    from fmpy import read_model_description
+
+    start = {v.name: float(v.start) for v in read_model_description(str(product_fmu("plant"))).modelVariables
+             if v.name in ("human.leg_length", "human.attack_angle", "human.min_state_time")}
+    height = start["human.leg_length"] * np.cos(start["human.attack_angle"])
+    _, data = walk_1_1
+    time, intact, trunk_y = data["time"], data["human_state"].astype(int) % 10, data["q.trunk_y"]
+    lift_offs = time[1:][(intact[1:] == 1) & (intact[:-1] != 1)]
+    touchdowns = np.nonzero((intact[1:] == 2) & (intact[:-1] == 1))[0] + 1
+    checked = 0
+    for i in touchdowns:
+        if time[i] < 2.0:  # the first step of the start
+            continue
+        since = time[i] - lift_offs[lift_offs < time[i]][-1]
+        if abs(since - start["human.min_state_time"]) < 1e-6:  # the guard ended below the threshold
+            assert trunk_y[i] < height
+        else:
+            assert abs(trunk_y[i] - height) < 1e-6, (time[i], trunk_y[i] - height)
+            checked += 1
+    assert checked >= 10
 
 
 def test_the_40_s_trial_completes_tracks_each_speed_and_ends_standing(tmp_path: Path) -> None:
@@ -265,8 +310,8 @@ def test_a_stalled_walk_is_a_fall_with_its_cause(tmp_path: Path, interface: str)
 
 
 # knee-flexing torque pulses (N.m on q_knee, flexion negative; start, end in s) in the swing before the heel strike
-# at 5.77 s: the heel strikes on a knee that then never extends in stance (damping_knee.fmu stays in state 1)
-STUMBLES = [(-9.0, 5.60, 5.78), (-16.0, 5.68, 5.78)]
+# at 5.71 s: the heel strikes on a flexed knee, which without the recovery rules does not extend in time
+STUMBLES = [(-9.0, 5.54, 5.72), (-16.0, 5.58, 5.72)]
 RECOVERY_OFF = {"stance_exit_duration": 0.0, "stance_flexion_gain": 0.0}
 
 
