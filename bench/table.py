@@ -11,17 +11,18 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _rtf(entry: dict[str, Any]) -> str:
+    """The real-time factor, and how the run ended if it did not complete (each interface may differ)."""
     r = entry["realtime_factor"]
-    return f"{r['median']:.1f}× ({r['min']:.1f}–{r['max']:.1f})"
+    status = "/".join(entry["status"])
+    ended = f", {status} at {entry['simulated_time']:.1f} s" if status != "completed" else ""
+    return f"{r['median']:.1f}× ({r['min']:.1f}–{r['max']:.1f}{ended})"
 
 
 def _case(entry: dict[str, Any]) -> str:
     scenario = entry["scenario"].split(" --set plant.interface=")[0].replace(str(ROOT) + "/", "")
     extra = [a for a in entry["scenario"].split(" --")[1:] if not a.startswith(("set plant.interface", "set report"))]
     name = scenario + ("".join(f" --{a}" for a in extra) if extra else "")
-    name = name.replace(str(ROOT) + "/", "")
-    status = "/".join(entry["status"])
-    return f"`{name}` ({status} at {entry['simulated_time']:.1f} s)" if status != "completed" else f"`{name}`"
+    return f"`{name.replace(str(ROOT) + '/', '')}`"
 
 
 def why(run: dict[str, Any]) -> str:
