@@ -58,6 +58,12 @@ def heel_strikes(data: dict[str, np.ndarray]) -> np.ndarray:
     return np.array(strikes)
 
 
+def stride_speeds(data: dict[str, np.ndarray], strikes: np.ndarray) -> np.ndarray:
+    """Each stride's speed (hip travel over time) between consecutive heel strikes."""
+    hip = np.interp(strikes, data["time"], data["hip_x"])
+    return np.diff(hip) / np.diff(strikes)
+
+
 def stride_speed_after(data: dict[str, np.ndarray], strikes: np.ndarray, skip: int) -> float:
     """Mean speed (hip travel over time) from the skip-th heel strike to the last."""
     t0, t1 = strikes[skip], strikes[-1]
@@ -160,9 +166,7 @@ def test_a_stop_from_1_4_slows_down_first_and_ends_standing(tmp_path: Path, slow
     slowing = strikes[(strikes > stop_at) & (strikes < stop_step - 0.05)]
     assert len(slowing) >= 1  # at least one stride of slowing down before the stop step
     last = strikes[strikes < stop_step + 0.05][-2:]  # the stride that ended where the stop step began
-    stride_speed = float(np.interp(last[1], time, data["hip_x"]) - np.interp(last[0], time, data["hip_x"])) / \
-        (last[1] - last[0])
-    assert stride_speed <= 1.15
+    assert stride_speeds(data, last)[0] <= 1.15
     end = time > 24.0
     assert np.all(states[end] == 0)
     assert np.max(np.abs(data["qd.trunk_x"][end])) < 0.02 and np.all(data["hip_y"][end] > 0.88)
@@ -185,8 +189,7 @@ def test_a_speed_up_to_1_4_adds_its_energy_once(tmp_path: Path, accelerate_once:
     during = k_thrust[(time > 5.0) & (time < 12.0)]
     assert summary["status"] == "completed", summary["reason"]
     strikes = heel_strikes(result)
-    hip = np.interp(strikes, time, result["hip_x"])
-    fastest = float(np.max(np.diff(hip) / np.diff(strikes)))
+    fastest = float(np.max(stride_speeds(result, strikes)))
     if accelerate_once:
         assert np.max(during) <= 1.1 * at_start
         assert fastest <= 1.05 * 1.4
