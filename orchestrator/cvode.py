@@ -515,6 +515,12 @@ class DirectCvode:
             raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
         return False, self._no_roots, self._t_ret.value
 
+    def native_pass(self, needs_completed: bool, z_now: np.ndarray, z_prev: np.ndarray) -> NativePass | None:
+        """``NativePass`` with the C callbacks, else None."""
+        if native.library() is None or self.context is None:
+            return None
+        return NativePass(self, needs_completed, z_now, z_prev)
+
     @property
     def callback_counts(self) -> tuple[int, int] | None:
         """(right-hand-side, root-function) evaluations so far with the C callbacks, else None."""
@@ -534,6 +540,56 @@ class DirectCvode:
             self.newton.free()
         except Exception:
             pass
+
+
+class NativePass:
+    """Two pieces of ``MePlant`` in C (``orchestrator.native``), with the FMI calls its Python code makes:
+
+    - ``run(target, end)``: one pass of ``MePlant.advance``'s loop without a time event (``orchestrator_pass``):
+      CVode to target, then the step and state events there; returns the pass (root, time, enter, terminate,
+      crossed: the signs of z_now differ from those of z_prev; finished: it reached ``end``, the interval's
+      end, with nothing to handle, and made advance's last call).
+    - ``input_restart(time)``: after continuous inputs changed (``orchestrator_input_restart``): the indicators
+      compared with z_prev; true when they crossed (the caller handles the event), else ``DirectCvode.reset``
+      and z_prev = z_now.
+
+    Failures raise as the Python code does. The caller keeps the buffers z_now and z_prev alive and in place."""
+
+    def __init__(self, solver: DirectCvode, needs_completed: bool, z_now: np.ndarray, z_prev: np.ndarray) -> None:
+        from fmpy.sundials.cvode import CVodeReInit
+
+        lib = native.library()
+        assert lib is not None and solver.context is not None
+        self.solver = solver
+        self.context = solver.context
+        functions = solver.calls.instance._functions
+        self.state = native.Pass(
+            context=ctypes.addressof(solver.context), get_x=native.address(functions["fmi2GetContinuousStates"]),
+            completed=native.address(functions["fmi2CompletedIntegratorStep"]),
+            set_stop_time=native.address(solver._set_stop_time), cvode=native.address(solver._cvode),
+            x=solver.x_address, z_now=z_now.ctypes.data, z_prev=z_prev.ctypes.data,
+            needs_completed=int(needs_completed), normal=solver._CV_NORMAL, root_return=solver._CV_ROOT_RETURN,
+            get_nominals=native.address(functions["fmi2GetNominalsOfContinuousStates"]),
+            reinit=native.address(CVodeReInit), abstol=solver.npabstol.ctypes.data, rtol=solver.reltol)
+        self._address = ctypes.addressof(self.state)
+        self._pass, self._restart = lib.orchestrator_pass, lib.orchestrator_input_restart
+
+    def _raise(self, what: str) -> None:
+        context, flag = self.context, self.state.flag
+        if context.failed_function:
+            raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
+        info = self.solver.error_info or (flag, what, "", "")
+        raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
+
+    def run(self, target: float, end: float) -> native.Pass:
+        if self._pass(self._address, target, end) != 0:
+            self._raise("CVode")
+        return self.state
+
+    def input_restart(self, time: float) -> bool:
+        if self._restart(self._address, time) != 0:
+            self._raise("CVodeReInit")
+        return bool(self.state.crossed)
 
 
 def _ok(status: int) -> None:

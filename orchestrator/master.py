@@ -209,7 +209,6 @@ class Master:
                 kind, index = controller.reader.where[link.source_port.name]
                 self._plant_links.append((controller, KIND_INDEX[kind], index, link.target_port.type == "Real",
                                           link.gain, link.offset))
-        self._fast_inputs = isinstance(self.plant, CsPlant)
         self._input_values: list[Any] = [None] * len(self._input_names)
 
     def _plant_input_values(self, t: float) -> list[Any]:
@@ -228,8 +227,6 @@ class Master:
     def _set_plant_inputs(self, t: float) -> bool:
         """Sets the plant's inputs at t; whether any changed (else no FMI call was made)."""
         assert self.plant is not None
-        if not self._fast_inputs:
-            return self.plant.set_inputs(self._plant_inputs(t))
         values = self._input_values  # _plant_input_values, without its frames, into a list kept
         i = 0
         for schedule in self._schedule_list:
@@ -239,7 +236,7 @@ class Master:
             value = controller.applied[kind][index]
             values[i] = gain * float(value) + offset if real else value
             i += 1
-        return self.plant.set_input_values(values)  # type: ignore[union-attr]
+        return self.plant.set_input_values(values)
 
     def _initialize(self) -> None:
         scenario, plan = self.scenario, self.plan
@@ -258,8 +255,7 @@ class Master:
         assert self.plant is not None
         self.plant.initialize(plan.plant_parameters, self._plant_inputs(t0), t0, t1, scenario.relative_tolerance,
                               scenario.max_step)
-        if isinstance(self.plant, CsPlant):
-            self.plant.bind_inputs(self._input_names)
+        self.plant.bind_inputs(self._input_names)
 
     # ---- one communication point -----------------------------------------------------------------------------
     def _read_plant(self) -> None:

@@ -7,8 +7,11 @@ callbacks make (fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives / fmi2G
 arguments, same order). The Newton matrix (``orchestrator_linsys``: the kept or a fresh difference-quotient
 Jacobian) and the linear solver (``orchestrator_ls_*``) do what their Python counterparts in
 ``orchestrator.cvode`` do, operation for operation (no contraction into fused multiply-adds; the LU kernels are
-SUNDIALS' own on both paths). So the results are bit-identical. A
-status above fmi2Warning stops CVODE and is raised after it returns as the same ``FMICallException``.
+SUNDIALS' own on both paths). Two pieces of the master's Model-Exchange loop run here too, for the per-interval
+interpreter work they save: a pass between events (``orchestrator_pass``) and the restart after changed
+continuous inputs (``orchestrator_input_restart``), with the FMI and CVODE calls of ``orchestrator.plant``'s
+Python code, in its order. So the results are bit-identical. A status above fmi2Warning stops CVODE and is
+raised after it returns as the same ``FMICallException``.
 
 The source is compiled once with the C compiler (``cc``) into a cache folder (``ORCHESTRATOR_CACHE``, default
 ``~/.cache/orchestrator``, else the temporary folder) and loaded with ctypes. Without a compiler, or with
@@ -152,6 +155,115 @@ int orchestrator_root(double t, void *y, double *gout, void *user_data) {
     return s;
 }
 
+/* One pass of MePlant.advance's loop that has no time event in it, with the FMI calls the Python pass makes,
+   in its order: fmi2GetContinuousStates, CVode to target (stopping there), fmi2SetContinuousStates, fmi2SetTime
+   (target, or the root's time), fmi2CompletedIntegratorStep (when the model needs it), and without a root
+   fmi2GetEventIndicators into z_now, compared with z_prev by the sign test z > 0. When that reached end (the
+   interval's end) with nothing to handle, also advance's last call (fmi2SetTime(end) again) and finished = 1.
+   Returns 0, or -1 when an FMI call failed (the context's failed_function and failed_status say which) or
+   CVode returned a failure (flag < 0); what happened is in the pass. */
+typedef int (*completed_fn)(void *, int, int *, int *);
+typedef int (*stop_time_fn)(void *, double);
+typedef int (*cvode_fn)(void *, double, void *, double *, int);
+typedef int (*reinit_fn)(void *, double, void *);
+
+typedef struct {
+    Context *context;
+    vector_fn get_x;
+    completed_fn completed;
+    stop_time_fn set_stop_time;
+    cvode_fn cvode;
+    void *x;                 /* CVODE's state vector */
+    double *z_now, *z_prev;
+    int needs_completed;
+    int normal, root_return; /* CV_NORMAL, CV_ROOT_RETURN */
+    vector_fn get_nominals;  /* for orchestrator_input_restart */
+    reinit_fn reinit;
+    double *abstol;
+    double rtol;
+    int flag;                /* results: CVode's flag, the time reached, what happened */
+    double time;
+    int root, enter, terminate, crossed, finished;
+} Pass;
+
+int orchestrator_pass(Pass *p, double target, double end) {
+    Context *c = p->context;
+    double *x = c->discrete ? NULL : c->data(p->x), t0 = 0.0;
+    int s, enter = 0, terminate = 0;
+    size_t k;
+    p->root = p->enter = p->terminate = p->crossed = p->finished = 0;
+    if (!c->discrete) {
+        s = p->get_x(c->component, x, c->nx);
+        if (s > 1) return fail(c, 5, s);
+    }
+    p->set_stop_time(c->cvode_mem, target);
+    c->failed_function = 0;
+    p->flag = p->cvode(c->cvode_mem, target, p->x, &p->time, p->normal);
+    if (c->failed_function) return -1;
+    if (!c->discrete) {
+        s = c->set_x(c->component, x, c->nx);
+        if (s > 1) return fail(c, 2, s);
+    }
+    if (p->flag < 0) return -1;
+    p->root = p->flag == p->root_return;
+    if (!p->root) p->time = target;
+    s = c->set_time(c->component, p->time);
+    if (s > 1) return fail(c, 1, s);
+    if (p->needs_completed) {
+        s = p->completed(c->component, 1, &enter, &terminate);
+        if (s > 1) return fail(c, 6, s);
+        p->enter = enter != 0;
+        p->terminate = terminate != 0;
+        if (p->terminate) return 0;
+    }
+    if (!p->root && c->nz) {
+        if (c->timing) t0 = now();
+        s = c->get_z(c->component, p->z_now, c->nz);
+        if (c->timing) c->root_seconds += now() - t0;
+        if (s > 1) return fail(c, 4, s);
+        for (k = 0; k < c->nz; k++) p->crossed |= (p->z_now[k] > 0) != (p->z_prev[k] > 0);
+    }
+    if (!p->root && !p->enter && !p->crossed && p->time == end) {
+        s = c->set_time(c->component, end);
+        if (s > 1) return fail(c, 1, s);
+        p->finished = 1;
+    }
+    return 0;
+}
+
+/* MePlant's restart at time after continuous inputs changed, with the calls of its Python code:
+   fmi2GetEventIndicators into z_now, compared with z_prev; with no crossing (else the caller handles the
+   event) DirectCvode.reset (fmi2GetContinuousStates, fmi2GetNominalsOfContinuousStates, the absolute tolerances
+   rtol * nominal, the kept Jacobian's step count on, CVodeReInit) and z_prev = z_now. Returns 0, or -1 when an
+   FMI call failed or CVodeReInit did (failed_function 0, its flag in flag). */
+int orchestrator_input_restart(Pass *p, double time) {
+    Context *c = p->context;
+    long steps = 0;
+    int s;
+    size_t k;
+    p->crossed = 0;
+    if (c->nz) {
+        s = c->get_z(c->component, p->z_now, c->nz);
+        if (s > 1) return fail(c, 4, s);
+        for (k = 0; k < c->nz; k++) p->crossed |= (p->z_now[k] > 0) != (p->z_prev[k] > 0);
+        if (p->crossed) return 0;
+    }
+    if (!c->discrete) {
+        s = p->get_x(c->component, c->data(p->x), c->nx);
+        if (s > 1) return fail(c, 5, s);
+        s = p->get_nominals(c->component, c->nominal, c->nx);
+        if (s > 1) return fail(c, 7, s);
+        for (k = 0; k < c->nx; k++) p->abstol[k] = c->nominal[k] * p->rtol;
+    }
+    c->num_steps(c->cvode_mem, &steps);
+    c->steps_base += steps;
+    c->failed_function = 0;
+    p->flag = p->reinit(c->cvode_mem, time, p->x);
+    if (p->flag != 0) return -1;
+    for (k = 0; k < c->nz; k++) p->z_prev[k] = p->z_now[k];
+    return 0;
+}
+
 /* CVODE asks for a new Newton matrix (jok false) on every setup of the first step after CVodeReInit, whatever
    the Jacobian's state; the kept Jacobian serves then, unless Newton's method has failed since the restart (a
    finished solve, or the current one: it asks again because of that) or it is max_age steps old. Every other
@@ -291,7 +403,8 @@ int orchestrator_ls_solve(void *solver, void *matrix, void *x, void *b, double t
 # -ffp-contract=off: no fused multiply-adds, so that the arithmetic is the Python fallback's
 FLAGS = ("-O2", "-std=c99", "-ffp-contract=off", "-shared", "-fPIC")
 
-FUNCTIONS = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetDerivatives", 4: "fmi2GetEventIndicators"}
+FUNCTIONS = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetDerivatives", 4: "fmi2GetEventIndicators",
+             5: "fmi2GetContinuousStates", 6: "fmi2CompletedIntegratorStep", 7: "fmi2GetNominalsOfContinuousStates"}
 
 
 class Context(Structure):
@@ -303,6 +416,17 @@ class Context(Structure):
                 ("solve_fails", c_void_p), ("matrix_data", c_void_p), ("nominal", c_void_p), ("kept", c_void_p),
                 ("coupled", c_void_p), ("have_kept", c_int), ("steps_base", c_long), ("kept_at", c_long),
                 ("max_age", c_long), ("jac_calls", c_long), ("jac_computed", c_long), ("linear", c_void_p)]
+
+
+class Pass(Structure):
+    """One pass of MePlant.advance's loop in C (``Pass`` and ``orchestrator_pass`` in ``SOURCE``)."""
+
+    _fields_ = [("context", c_void_p), ("get_x", c_void_p), ("completed", c_void_p), ("set_stop_time", c_void_p),
+                ("cvode", c_void_p), ("x", c_void_p), ("z_now", c_void_p), ("z_prev", c_void_p),
+                ("needs_completed", c_int), ("normal", c_int), ("root_return", c_int), ("get_nominals", c_void_p),
+                ("reinit", c_void_p), ("abstol", c_void_p), ("rtol", c_double), ("flag", c_int), ("time", c_double),
+                ("root", c_int), ("enter", c_int), ("terminate", c_int), ("crossed", c_int),
+                ("finished", c_int)]
 
 
 class Reduced(Structure):
@@ -360,6 +484,10 @@ def library() -> ctypes.CDLL | None:
         for name in ("orchestrator_rhs", "orchestrator_root", "orchestrator_linsys", "orchestrator_ls_type",
                      "orchestrator_ls_setup", "orchestrator_ls_solve"):
             getattr(lib, name).restype = c_int
+        lib.orchestrator_pass.argtypes = [c_void_p, c_double, c_double]
+        lib.orchestrator_input_restart.argtypes = [c_void_p, c_double]
+        for name in ("orchestrator_pass", "orchestrator_input_restart"):
+            getattr(lib, name).restype = c_int
         _loaded = lib
         return lib
     return None
@@ -371,4 +499,4 @@ def address(function: object) -> int:
     return value
 
 
-__all__ = ["Context", "FUNCTIONS", "Reduced", "library", "address"]
+__all__ = ["Context", "FUNCTIONS", "Pass", "Reduced", "library", "address"]

@@ -13,9 +13,12 @@ Model Exchange (``MePlant``):
   that lands on a communication point is not lost), step events (``completedIntegratorStep``). Each runs the
   event iteration (``newDiscreteStates`` until no new discrete states are needed), then the solver restarts.
 - ``terminateSimulation`` ends the run (PlantStop).
-Co-Simulation (``CsPlant``): ``doStep(t_k, h)`` with the inputs set at t_k; the master sets them with
-``set_input_values`` (a list in the order given to ``bind_inputs``: the changed ones only, through arrays
-built once).
+- With the C callbacks (``orchestrator.native``) a pass between events that has no time event in it and the
+  restart after changed continuous inputs run in C (``orchestrator.cvode.NativePass``), with the FMI calls the
+  Python code makes, in the same order; events are handled here.
+Co-Simulation (``CsPlant``): ``doStep(t_k, h)`` with the inputs set at t_k.
+Both: the master sets the inputs with ``set_input_values`` (a list in the order given to ``bind_inputs``: the
+changed ones only, through arrays built once).
 """
 
 from __future__ import annotations
@@ -167,9 +170,38 @@ class _PlantBase:
         self.current_inputs: dict[str, Any] = {p.name: start_value(p.type, p.start) for p in fmu.ports.values()
                                                if p.causality == "input"}
         self.input_version = 0  # counts the changes of current_inputs (the recorder re-reads them then)
+        self._input_names: list[str] = []
+        self._held: list[Any] = []
+        self._setter: InputSetter | None = None
 
     def set_values(self, values: dict[str, Any]) -> None:
         set_values(self.calls, self.fmu.ports, values)
+
+    def bind_inputs(self, names: list[str]) -> None:
+        """The inputs ``set_input_values`` takes, in its order."""
+        self._input_names = list(names)
+        self._setter = InputSetter(self.calls, self.fmu.ports, self._input_names)
+        self._held = [self.current_inputs.get(name) for name in self._input_names]  # as current_inputs has them
+        self._positions = range(len(names))
+
+    def set_input_values(self, values: list[Any]) -> bool:
+        """Sets the bound inputs, given in their order, that differ from the values they hold (held != new);
+        returns whether any did (else no FMI call was made and the outputs are as they were)."""
+        assert self._setter is not None
+        held = self._held
+        if not any(map(ne, held, values)):
+            return False
+        changed = list(compress(self._positions, map(ne, held, values)))
+        current, names = self.current_inputs, self._input_names
+        for i in changed:
+            held[i] = current[names[i]] = values[i]
+        self.input_version += 1
+        self._apply_inputs(changed, values)
+        return True
+
+    def _apply_inputs(self, changed: list[int], values: list[Any]) -> None:
+        """Sets the bound inputs ``changed`` (indices, ascending) to their ``values``."""
+        raise NotImplementedError
 
     def reason(self, what: str, exc: BaseException) -> str:
         detail = self.logbook.last_problem()
@@ -189,8 +221,10 @@ class MePlant(_PlantBase):
         self.needs_completed_step = bool(description.modelExchange.needsCompletedIntegratorStep)
         self.next_time_event: float | None = None
         self.solver: Any = None
+        # the indicators at the last (re)start and now: buffers kept in place (the C pass holds their addresses)
         self.z_prev = np.zeros(self.nz)
         self._z = np.zeros(self.nz)
+        self._native: Any = None  # orchestrator.cvode.NativePass, when the solver offers it
         self._discrete_inputs = {p.name for p in fmu.ports.values()
                                  if p.causality == "input" and (p.type != "Real" or p.variability == "discrete")}
 
@@ -208,12 +242,19 @@ class MePlant(_PlantBase):
         self._event_iteration()
         fmu.enterContinuousTimeMode()
         self.solver = _make_solver(self.nx, self.nz, self.calls, start, max_step or math.inf, tolerance)
-        self.z_prev = self._indicators()
+        native_pass = getattr(self.solver, "native_pass", None)
+        self._native = native_pass(self.needs_completed_step, self._z, self.z_prev) if native_pass else None
+        self._restarted()
 
     def _indicators(self) -> np.ndarray:
+        """The indicators now, into the buffer ``_z``."""
         if self.nz:
             self.calls.event_indicators(self._z)
-        return self._z.copy()
+        return self._z
+
+    def _restarted(self, indicators_read: bool = False) -> None:
+        """z_prev: the indicators at this (re)start (already in ``_z`` when ``indicators_read``)."""
+        np.copyto(self.z_prev, self._z if indicators_read else self._indicators())
 
     def _event_iteration(self) -> None:
         """In Event Mode: newDiscreteStates until converged; raises PlantStop on terminate."""
@@ -221,8 +262,7 @@ class MePlant(_PlantBase):
             (needed, terminate, _nominals_changed, _values_changed, defined,
              next_time) = self.instance.newDiscreteStates()
             if terminate:
-                raise PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s",
-                                self.time)
+                raise self._terminated()
             if not needed:
                 break
         self.next_time_event = float(next_time) if defined else None
@@ -234,44 +274,78 @@ class MePlant(_PlantBase):
         for kind in kinds:
             self.events.append(Event(self.time, kind))
         self.solver.reset(self.time)
-        self.z_prev = self._indicators()
+        self._restarted()
         if on_event is not None:
             on_event(self.time)
 
-    def set_inputs(self, inputs: dict[str, Any]) -> bool:
-        """Sets the inputs held over the next interval; restarts the integrator if any changed (returns whether
-        any did: otherwise no FMI call was made and the outputs are as they were)."""
-        current = self.current_inputs
-        changed = {name: value for name, value in inputs.items() if current.get(name) != value}
-        if not changed:
-            return False
-        current.update(changed)
-        self.input_version += 1
-        if any(name in self._discrete_inputs for name in changed):
+    def _apply_inputs(self, changed: list[int], values: list[Any]) -> None:
+        """The inputs held over the next interval: a changed discrete one is set in Event Mode, changed continuous
+        ones in Continuous-Time Mode with the indicators compared after; then the integrator restarts."""
+        setter, names, discrete = self._setter, self._input_names, self._discrete_inputs
+        assert setter is not None
+        if any(names[i] in discrete for i in changed):
             self.instance.enterEventMode()
-            self.set_values(changed)
+            setter.set(changed, values)
             self._event_iteration()
             self.instance.enterContinuousTimeMode()
             self.events.append(Event(self.time, "input"))
         else:
-            self.set_values(changed)
+            setter.set(changed, values)
+            if self._native is not None:  # the rest in C, with the same calls
+                if self._native.input_restart(self.time):
+                    self._handle_event(["input"])
+                return
             z_now = self._indicators()
             if ((z_now > 0) != (self.z_prev > 0)).any():
                 self._handle_event(["input"])
-                return True
+                return
             self.solver.reset(self.time)  # reads states and nominals only: the indicators stay z_now
-            self.z_prev = z_now
-            return True
+            self._restarted(indicators_read=True)
+            return
         self.solver.reset(self.time)
-        self.z_prev = self._indicators()
-        return True
+        self._restarted()
+
+    def _terminated(self) -> PlantStop:
+        return PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s", self.time)
+
+    def _pass(self, target: float, t_next: float, time_event: bool) -> list[str]:
+        """One pass of ``advance``'s loop: integrates to ``target`` (or to a root before it), then the step
+        and state events found there, and the time event due there; returns their kinds."""
+        calls = self.calls
+        if _close(target, self.time):  # a time event due now: no integration needed
+            root, t_reached = False, self.time
+        else:
+            root, _roots, t_reached = self.solver.advance(target)
+        self.time = target if not root else t_reached
+        if not root and time_event and _close(self.time, t_next):
+            self.time = t_next
+        calls.set_time(self.time)
+        kinds: list[str] = []
+        if root:
+            kinds.append("state")
+            time_event = time_event and _close(self.time, target)
+        if self.needs_completed_step:
+            enter, terminate = calls.completed_integrator_step()
+            if terminate:
+                raise self._terminated()
+            if enter:
+                kinds.append("step")
+        if time_event:
+            kinds.append("time")
+        if not root and self.nz:
+            z_now = self._indicators()
+            if ((z_now > 0) != (self.z_prev > 0)).any():
+                kinds.append("state")
+        return kinds
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
         """Integrates to exactly ``t_next``, handling every event on the way (and one that lands on t_next);
-        ``on_event(t)`` is called after each event strictly inside the interval."""
+        ``on_event(t)`` is called after each event strictly inside the interval. A pass without a time event
+        runs in C when the solver offers it (``DirectCvode.native_pass``)."""
         first = len(self.events)
         count = 0
         calls = self.calls
+        fast_pass = self._native.run if self._native is not None else None
         while True:
             if _close(self.time, t_next) or self.time > t_next:
                 break
@@ -281,31 +355,16 @@ class MePlant(_PlantBase):
                 if not _close(self.next_time_event, t_next):
                     target = max(self.next_time_event, self.time)
                 time_event = True
-            if _close(target, self.time):  # a time event due now: no integration needed
-                root, t_reached = False, self.time
+            if fast_pass is not None and not time_event:  # this pass in C, with the same calls
+                done = fast_pass(target, t_next)
+                self.time = done.time
+                if done.finished:  # at t_next, nothing to handle, and the last call below made
+                    return self.events[first:]
+                if done.terminate:
+                    raise self._terminated()
+                kinds = ["state"] * done.root + ["step"] * done.enter + ["state"] * done.crossed
             else:
-                root, _roots, t_reached = self.solver.advance(target)
-            self.time = target if not root else t_reached
-            if not root and time_event and _close(self.time, t_next):
-                self.time = t_next
-            calls.set_time(self.time)
-            kinds: list[str] = []
-            if root:
-                kinds.append("state")
-                time_event = time_event and _close(self.time, target)
-            if self.needs_completed_step:
-                enter, terminate = calls.completed_integrator_step()
-                if terminate:
-                    raise PlantStop("terminated", f"the plant requested termination at t = {self.time:.6g} s",
-                                    self.time)
-                if enter:
-                    kinds.append("step")
-            if time_event:
-                kinds.append("time")
-            if not root and self.nz:
-                z_now = self._indicators()
-                if ((z_now > 0) != (self.z_prev > 0)).any():
-                    kinds.append("state")
+                kinds = self._pass(target, t_next, time_event)
             if kinds:
                 self._handle_event(kinds, on_event if not _close(self.time, t_next) else None)
                 count += 1
@@ -330,9 +389,6 @@ class CsPlant(_PlantBase):
         super().__init__(fmu, logbook)
         self.instance = instantiate(fmu, "co_simulation", instance_name, logbook)
         self.calls: SlaveCalls = SlaveCalls(self.instance)  # type: ignore[arg-type]
-        self._input_names: list[str] = []
-        self._held: list[Any] = []
-        self._setter: InputSetter | None = None
         self._step = np.zeros(2)  # t, h of the doStep
         self._step_view = memoryview(self._step)
         self._step_calls = CallList([self.calls.step_call(self._step)]) if self.calls.raw else None
@@ -348,37 +404,9 @@ class CsPlant(_PlantBase):
         self.instance.exitInitializationMode()
         self.time = start
 
-    def set_inputs(self, inputs: dict[str, Any]) -> bool:
-        """Sets the inputs that differ from the values they hold; returns whether any did."""
-        changed = {name: value for name, value in inputs.items() if self.current_inputs.get(name) != value}
-        if changed:
-            self.set_values(changed)
-            self.current_inputs.update(changed)
-            self.input_version += 1
-            self._held = [self.current_inputs.get(name) for name in self._input_names]
-        return bool(changed)
-
-    def bind_inputs(self, names: list[str]) -> None:
-        """The inputs ``set_input_values`` takes, in its order."""
-        self._input_names = list(names)
-        self._setter = InputSetter(self.calls, self.fmu.ports, self._input_names)
-        self._held = [self.current_inputs.get(name) for name in self._input_names]  # as current_inputs has them
-        self._positions = range(len(names))
-
-    def set_input_values(self, values: list[Any]) -> bool:
-        """``set_inputs`` for the bound inputs, given in their order: the same comparisons (held != new), the
-        same calls."""
+    def _apply_inputs(self, changed: list[int], values: list[Any]) -> None:
         assert self._setter is not None
-        held = self._held
-        if not any(map(ne, held, values)):
-            return False
-        changed = list(compress(self._positions, map(ne, held, values)))
         self._setter.set(changed, values)
-        current, names = self.current_inputs, self._input_names
-        for i in changed:
-            held[i] = current[names[i]] = values[i]
-        self.input_version += 1
-        return True
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
         try:

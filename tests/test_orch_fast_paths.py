@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -22,6 +23,7 @@ from orchestrator.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 STAND = ROOT / "scenarios" / "stand.yaml"
+WALK = ROOT / "scenarios" / "walk_40s_damping.yaml"
 # the thigh swung forward and the trunk dropped from 3 cm: contact state events under the controller
 SWING = ["plant.parameters.init.mode=0", "plant.parameters.init.q.hip=0.4", "plant.parameters.init.q.trunk_y=0.95"]
 SENSORS = ["sensors.tube_force=[{type: noise, std: 5.0}, {type: butterworth, cutoff_hz: 30}, {type: delay, samples: 2}]",
@@ -76,6 +78,35 @@ def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
     assert fast_csv == reference_csv
     for key in ("metrics", "end_time", "fall_time"):
         assert json.dumps(fast[key], sort_keys=True) == json.dumps(reference[key], sort_keys=True)
+
+
+def test_model_exchange_passes_and_input_restarts_run_in_c(built_fmus: Path, tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """On the fast path the ME plant's passes between events and its restarts after input changes run in C
+    (``cvode.NativePass``); in the first steps of the walking trial, with the damping command changing every
+    sample of the swing, the results are those of the reference path, byte for byte."""
+    from orchestrator import cvode
+
+    counts = {"run": 0, "input_restart": 0}
+    for name in counts:
+        original = getattr(cvode.NativePass, name)
+
+        def counted(self: cvode.NativePass, *args: float, _name: str = name, _original: Any = original) -> Any:
+            counts[_name] += 1
+            return _original(self, *args)
+
+        monkeypatch.setattr(cvode.NativePass, name, counted)
+    sets = ["report=false", "stop_time=3.0"]
+    fast = run_scenario(WALK, tmp_path / "fast", sets, progress=False)
+    monkeypatch.undo()
+    assert counts["run"] >= fast["steps"]  # a pass per interval at least
+    assert counts["input_restart"] > 50
+    monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
+    monkeypatch.setenv("ORCHESTRATOR_CSV", "csv")
+    reference = run_scenario(WALK, tmp_path / "reference", sets, progress=False)
+    assert fast["status"] == reference["status"] == "completed"
+    assert fast["events"] == reference["events"] and fast["events"]["count"] > 5
+    assert (tmp_path / "fast" / "result.csv").read_bytes() == (tmp_path / "reference" / "result.csv").read_bytes()
 
 
 def _jacobian_after_run(sets: list[str]) -> tuple[tuple[int, ...], bytes]:
