@@ -545,10 +545,10 @@ class DirectCvode:
 class NativePass:
     """Two pieces of ``MePlant`` in C (``orchestrator.native``), with the FMI calls its Python code makes:
 
-    - ``run(target, end)``: one pass of ``MePlant.advance``'s loop without a time event (``orchestrator_pass``):
+    - ``run(target, end)``: one pass of ``MePlant.advance``'s loop that integrates (``orchestrator_pass``):
       CVode to target, then the step and state events there; returns the pass (root, time, enter, terminate,
       crossed: the signs of z_now differ from those of z_prev; finished: it reached ``end``, the interval's
-      end, with nothing to handle, and made advance's last call).
+      end, with nothing to handle, and made advance's last call; NaN: never).
     - ``input_restart(time)``: after continuous inputs changed (``orchestrator_input_restart``): the indicators
       compared with z_prev; true when they crossed (the caller handles the event), else ``DirectCvode.reset``
       and z_prev = z_now.

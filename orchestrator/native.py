@@ -8,7 +8,7 @@ arguments, same order). The Newton matrix (``orchestrator_linsys``: the kept or 
 Jacobian) and the linear solver (``orchestrator_ls_*``) do what their Python counterparts in
 ``orchestrator.cvode`` do, operation for operation (no contraction into fused multiply-adds; the LU kernels are
 SUNDIALS' own on both paths). Two pieces of the master's Model-Exchange loop run here too, for the per-interval
-interpreter work they save: a pass between events (``orchestrator_pass``) and the restart after changed
+interpreter work they save: a pass of its loop that integrates (``orchestrator_pass``) and the restart after changed
 continuous inputs (``orchestrator_input_restart``), with the FMI and CVODE calls of ``orchestrator.plant``'s
 Python code, in its order. So the results are bit-identical. A status above fmi2Warning stops CVODE and is
 raised after it returns as the same ``FMICallException``.
@@ -155,11 +155,12 @@ int orchestrator_root(double t, void *y, double *gout, void *user_data) {
     return s;
 }
 
-/* One pass of MePlant.advance's loop that has no time event in it, with the FMI calls the Python pass makes,
+/* One pass of MePlant.advance's loop that integrates, with the FMI calls the Python pass makes,
    in its order: fmi2GetContinuousStates, CVode to target (stopping there), fmi2SetContinuousStates, fmi2SetTime
    (target, or the root's time), fmi2CompletedIntegratorStep (when the model needs it), and without a root
    fmi2GetEventIndicators into z_now, compared with z_prev by the sign test z > 0. When that reached end (the
-   interval's end) with nothing to handle, also advance's last call (fmi2SetTime(end) again) and finished = 1.
+   interval's end; NaN when a time event is due there) with nothing to handle, also advance's last call
+   (fmi2SetTime(end) again) and finished = 1.
    Returns 0, or -1 when an FMI call failed (the context's failed_function and failed_status say which) or
    CVode returned a failure (flag < 0); what happened is in the pass. */
 typedef int (*completed_fn)(void *, int, int *, int *);

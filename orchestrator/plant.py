@@ -13,8 +13,8 @@ Model Exchange (``MePlant``):
   that lands on a communication point is not lost), step events (``completedIntegratorStep``). Each runs the
   event iteration (``newDiscreteStates`` until no new discrete states are needed), then the solver restarts.
 - ``terminateSimulation`` ends the run (PlantStop).
-- With the C callbacks (``orchestrator.native``) a pass between events that has no time event in it and the
-  restart after changed continuous inputs run in C (``orchestrator.cvode.NativePass``), with the FMI calls the
+- With the C callbacks (``orchestrator.native``) a pass of the loop that integrates (to the interval's end, a
+  time event or a root) and the restart after changed continuous inputs run in C (``orchestrator.cvode.NativePass``), with the FMI calls the
   Python code makes, in the same order; events are handled here.
 Co-Simulation (``CsPlant``): ``doStep(t_k, h)`` with the inputs set at t_k.
 Both: the master sets the inputs with ``set_input_values`` (a list in the order given to ``bind_inputs``: the
@@ -340,8 +340,8 @@ class MePlant(_PlantBase):
 
     def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
         """Integrates to exactly ``t_next``, handling every event on the way (and one that lands on t_next);
-        ``on_event(t)`` is called after each event strictly inside the interval. A pass without a time event
-        runs in C when the solver offers it (``DirectCvode.native_pass``)."""
+        ``on_event(t)`` is called after each event strictly inside the interval. A pass that integrates runs in
+        C when the solver offers it (``DirectCvode.native_pass``)."""
         first = len(self.events)
         count = 0
         calls = self.calls
@@ -355,14 +355,16 @@ class MePlant(_PlantBase):
                 if not _close(self.next_time_event, t_next):
                     target = max(self.next_time_event, self.time)
                 time_event = True
-            if fast_pass is not None and not time_event:  # this pass in C, with the same calls
-                done = fast_pass(target, t_next)
+            if fast_pass is not None and not _close(target, self.time):  # this pass in C, with the same calls
+                done = fast_pass(target, math.nan if time_event else t_next)
                 self.time = done.time
                 if done.finished:  # at t_next, nothing to handle, and the last call below made
                     return self.events[first:]
                 if done.terminate:
                     raise self._terminated()
-                kinds = ["state"] * done.root + ["step"] * done.enter + ["state"] * done.crossed
+                time_event = time_event and (not done.root or _close(self.time, target))
+                kinds = ["state"] * done.root + ["step"] * done.enter + ["time"] * time_event \
+                    + ["state"] * done.crossed
             else:
                 kinds = self._pass(target, t_next, time_event)
             if kinds:
