@@ -721,7 +721,9 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
     if (ni > 0) CHECK_POINTER(eventIndicators, "fmi2GetEventIndicators");
 #if FMU_HAS_MODEL_EXCHANGE
     {
-        fmi2Status status = evaluate_if_stale(inst);
+        /* a model whose indicators come from its states alone is not evaluated for them (CVODE's root function
+           calls this at every step, at a state the right-hand side was not evaluated at) */
+        fmi2Status status = FMU_INDICATORS_FROM_STATES ? fmi2OK : evaluate_if_stale(inst);
         if (status > fmi2Warning) return status;
         return ni > 0 ? model_event_indicators(inst, eventIndicators) : status;
     }

@@ -49,6 +49,9 @@ def header(table: ModelTable) -> str:
         f'#define FMU_GUID "{table.guid}"',
         f"#define FMU_HAS_CO_SIMULATION {int(table.co_simulation is not None)}",
         f"#define FMU_HAS_MODEL_EXCHANGE {int(table.model_exchange is not None)}",
+        "/* 1: model_event_indicators needs no evaluation of the model first (model_exchange:"
+        " event_indicators_from_states) */",
+        f"#define FMU_INDICATORS_FROM_STATES {int(bool((table.model_exchange or {}).get('event_indicators_from_states')))}",
         f"#define FMU_FIXED_STEP {_c_double(float(fixed_step))} /* 0: variable communication step size */",
         f"#define FMU_N_STATES {len(table.derivatives)}",
         f"#define FMU_N_EVENT_INDICATORS {table.event_indicators}",

@@ -22,6 +22,9 @@ TOP_KEYS = {"identifier", "description", "co_simulation", "model_exchange", "def
 VARIABLE_KEYS = {"name", "type", "causality", "variability", "initial", "unit", "start", "min", "max",
                  "nominal", "description", "derivative"}
 NAME_PATTERN = re.compile(r"^(der\()?[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*\)?$")
+# the options of the interface blocks (model_exchange: {...}, co_simulation: {...})
+INTERFACE_KEYS = {"model_exchange": {"completed_integrator_step_not_needed", "event_indicators_from_states"},
+                  "co_simulation": {"fixed_step"}}
 
 
 class TableError(ValueError):
@@ -186,6 +189,13 @@ def load_table(folder: Path) -> ModelTable:
         raise TableError(f"{path}: 'identifier' must be a C identifier")
     if "co_simulation" not in raw and "model_exchange" not in raw:
         raise TableError(f"{path}: give co_simulation, model_exchange or both")
+    for interface, allowed in INTERFACE_KEYS.items():
+        options = raw.get(interface) or {}
+        if not isinstance(options, dict):
+            raise TableError(f"{path}: '{interface}' must be a mapping (or {{}})")
+        if set(options) - allowed:
+            raise TableError(f"{path}: {interface}: unknown key(s) {sorted(set(options) - allowed)}; "
+                             f"allowed: {sorted(allowed)}")
     table = ModelTable(
         path=path, identifier=identifier, description=str(raw.get("description", "")),
         co_simulation=raw.get("co_simulation") or ({} if "co_simulation" in raw else None),

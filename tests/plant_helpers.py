@@ -138,6 +138,11 @@ class MEPlant:
         self.fmu.getDerivatives(dx.ctypes.data_as(POINTER(c_double)), self.nx)
         return dx
 
+    def indicators(self) -> np.ndarray:
+        z = np.zeros(self.md.numberOfEventIndicators)
+        self.fmu.getEventIndicators(z.ctypes.data_as(POINTER(c_double)), len(z))
+        return z
+
     def free(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()

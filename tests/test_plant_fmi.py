@@ -105,6 +105,29 @@ def _three_continuations(s: Any, run: Callable[[int, int], list], k0: int, k1: i
     return first
 
 
+def test_event_indicators_come_from_the_state_alone() -> None:
+    """fmi2GetEventIndicators does not evaluate the plant first (model_exchange: event_indicators_from_states):
+    at a set of states the indicators are the same whether they are read before an output (which evaluates
+    the model) or after it, and the first two, the heel's and the ball's contact indicators, are the heel_y and
+    ball_y outputs there."""
+    plant = MEPlant({"init.mode": 0, "init.q.hip": 0.4, "init.q.trunk_y": 0.95})
+    try:
+        x0 = plant.states()
+        rng = np.random.default_rng(7)
+        heels = set()
+        for _ in range(5):
+            plant.set_states(x0 + rng.normal(0.0, 0.02, x0.shape))
+            before = plant.indicators()
+            heel, ball = plant.get("heel_y"), plant.get("ball_y")
+            after = plant.indicators()
+            assert before.tobytes() == after.tobytes()
+            assert (before[0], before[1]) == (heel, ball)
+            heels.add(heel)
+        assert len(heels) == 5  # five different states
+    finally:
+        plant.free()
+
+
 def test_co_simulation_fmu_state_round_trip_is_bit_identical() -> None:
     s, vr = _cs_slave({"init.mode": 0}, {"init.q.trunk_y": 0.95}, {})
     watch = [vr[n] for n in ANGLES + ["energy.residual", "tube_force"]]

@@ -136,6 +136,10 @@ def test_a_good_table_loads(tmp_path: Path) -> None:
      "only Real variables can be continuous"),
     (GOOD_TABLE + "  - {name: y, causality: output, start: 1}\n", "no start value allowed"),
     (GOOD_TABLE.replace("co_simulation: {}\n", ""), "give co_simulation, model_exchange or both"),
+    (GOOD_TABLE.replace("co_simulation: {}", "co_simulation: {fixed_stp: 0.005}"),
+     "co_simulation: unknown key(s) ['fixed_stp']"),
+    (GOOD_TABLE + "model_exchange: {event_indicators_from_state: true}\n",
+     "model_exchange: unknown key(s) ['event_indicators_from_state']"),
 ])
 def test_table_errors_name_the_file_and_the_problem(tmp_path: Path, text: str, expected: str) -> None:
     message = table_error(tmp_path, text)
