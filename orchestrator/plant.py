@@ -14,8 +14,9 @@ Model Exchange (``MePlant``):
   event iteration (``newDiscreteStates`` until no new discrete states are needed), then the solver restarts.
 - ``terminateSimulation`` ends the run (PlantStop).
 - With the C callbacks (``orchestrator.native``) a pass of the loop that integrates (to the interval's end, a
-  time event or a root) and the restart after changed continuous inputs run in C (``orchestrator.cvode.NativePass``), with the FMI calls the
-  Python code makes, in the same order; events are handled here.
+  time event or a root) and the restart after changed continuous inputs run in C
+  (``orchestrator.cvode.NativePass``), with the FMI calls the Python code makes, in the same order; events are
+  handled here.
 Co-Simulation (``CsPlant``): ``doStep(t_k, h)`` with the inputs set at t_k.
 Both: the master sets the inputs with ``set_input_values`` (a list in the order given to ``bind_inputs``: the
 changed ones only, through arrays built once).
@@ -36,7 +37,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Discard, fmi2LastSuccessfulTime
 
 from orchestrator.batch import CallList
-from orchestrator.cvode import DirectCvode
+from orchestrator.cvode import DirectCvode, NativePass
 from orchestrator.fmi import Calls, InputSetter, ModelCalls, SlaveCalls, set_values
 from orchestrator.fmu import FmuFile, LogBook, instantiate
 from orchestrator.intent import start_value
@@ -224,7 +225,7 @@ class MePlant(_PlantBase):
         # the indicators at the last (re)start and now: buffers kept in place (the C pass holds their addresses)
         self.z_prev = np.zeros(self.nz)
         self._z = np.zeros(self.nz)
-        self._native: Any = None  # orchestrator.cvode.NativePass, when the solver offers it
+        self._native: NativePass | None = None  # when the solver offers it
         self._discrete_inputs = {p.name for p in fmu.ports.values()
                                  if p.causality == "input" and (p.type != "Real" or p.variability == "discrete")}
 
