@@ -28,6 +28,7 @@ import numpy as np
 
 from bench.cases import Case, closed_loop_case, open_loop_scenario
 from bench.openloop import COMPARED, on_grid, plant_outputs
+from orchestrator.scenario import load
 
 REFERENCE_TOLERANCE = 1e-10
 
@@ -54,15 +55,15 @@ OPEN_LOOP_BOUNDS: dict[str, dict[str, float]] = {
 # the ladder: (interface, the --set that sets its tolerance); the benched settings are the first of each
 LADDER: list[tuple[str, str]] = [
     ("me", ""), ("cs", ""),
-    *(("me", f"plant.relative_tolerance={t:g}") for t in (1e-5, 1e-7, 1e-8, 1e-9)),
+    *(("me", f"plant.relative_tolerance={t:g}") for t in (1e-6, 1e-7, 1e-8, 1e-9)),
     *(("cs", f"plant.parameters.cs.rel_tol={t:g}") for t in (1e-2, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)),
 ]
 
 
-# perturbed runs: ME at relative tolerances spread evenly over this range (a perturbation far below any
-# physical one); the count of falls says how close the trial runs to the edge
+# perturbed runs: ME at relative tolerances spread evenly over this range around the scenario's own (a
+# perturbation far below any physical one); the count of falls says how close the trial runs to the edge
 PERTURBED_RUNS = 24
-PERTURBED_TOLERANCES = (0.7e-6, 1.3e-6)
+PERTURBED_FACTORS = (0.7, 1.3)
 
 
 def hold_spread(data: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
@@ -143,9 +144,10 @@ def closed_loop_accuracy(workers: int = 2) -> dict[str, Any]:
     for i, (interface, setting) in enumerate(LADDER):
         case = closed_loop_case("damping", interface)
         cases.append(replace(case, name=f"ladder{i}", sets=[*case.sets, *([setting] if setting else [])]))
-    low, high = PERTURBED_TOLERANCES
-    tolerances = [low + (high - low) * i / (PERTURBED_RUNS - 1) for i in range(PERTURBED_RUNS)]
     me = closed_loop_case("damping", "me")
+    benched = load(me.scenario, list(me.sets)).relative_tolerance
+    low, high = (factor * benched for factor in PERTURBED_FACTORS)
+    tolerances = [low + (high - low) * i / (PERTURBED_RUNS - 1) for i in range(PERTURBED_RUNS)]
     cases += [replace(me, name=f"perturbed{i}", sets=[*me.sets, f"plant.relative_tolerance={t:.6g}"])
               for i, t in enumerate(tolerances)]
     context = multiprocessing.get_context("spawn")

@@ -25,6 +25,15 @@ def _case(entry: dict[str, Any]) -> str:
     return f"`{name.replace(str(ROOT) + '/', '')}`"
 
 
+def _ladder(runs: dict[str, Any], interface: str) -> str:
+    """The ladder's tolerances of one interface, from the run labels ("me 1e-06"): "1e-6…1e-9"."""
+    values = [float(label.split()[1]) for label in runs if label.split()[0] == interface and label.split()[1] != "benched"]
+    def short(v: float) -> str:
+        return f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e")
+
+    return f"{short(max(values))}…{short(min(values))}" if values else "none"
+
+
 def why(run: dict[str, Any]) -> str:
     """Why a ladder run misses: its fall, or the metrics outside their bounds."""
     if run["status"] != "completed":
@@ -46,7 +55,7 @@ def accuracy_lines(a: dict[str, Any]) -> list[str]:
     return [
         f"Accuracy (`accuracy`, bounds in bench/accuracy.py): against the 40 s trial at ME rtol 1e-10, "
         f"{len(runs) - len(failed)} of {len(runs)} runs (the benched settings and a ladder of tolerances, ME "
-        "1e-5…1e-9, CS `cs.rel_tol` 1e-2…1e-8) complete with per-hold stride means within bounds"
+        f"{_ladder(runs, 'me')}, CS `cs.rel_tol` {_ladder(runs, 'cs')}) complete with per-hold stride means within bounds"
         + (f" (not: {'; '.join(failed)})" if failed else "") + ". "
         + (f"Of {closed['perturbed']['runs']} ME runs at tolerances spread over "
            f"{'…'.join(closed['perturbed']['relative_tolerances'])}, {closed['perturbed']['not_completed']} did not "
