@@ -27,9 +27,11 @@ def _case(entry: dict[str, Any]) -> str:
 
 def _ladder(runs: dict[str, Any], interface: str) -> str:
     """The ladder's tolerances of one interface, from the run labels ("me 1e-06"): "1e-6…1e-9"."""
-    values = [float(label.split()[1]) for label in runs if label.split()[0] == interface and label.split()[1] != "benched"]
-    def short(v: float) -> str:
-        return f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e")
+    values = [float(tolerance) for kind, tolerance in (label.split() for label in runs)
+              if kind == interface and tolerance != "benched"]
+
+    def short(value: float) -> str:
+        return f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e")
 
     return f"{short(max(values))}…{short(min(values))}" if values else "none"
 
