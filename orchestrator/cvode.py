@@ -500,8 +500,7 @@ class DirectCvode:
         if context is not None:
             context.failed_function = 0
         flag = self._cvode(self.cvode_mem, t_next, self.x_address, self._t_ret_address, self._CV_NORMAL)
-        if context is not None and context.failed_function:
-            raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
+        self._raise_fmi_failure()
         if self.failure is not None:
             raise self.failure
         if not self.discrete:
@@ -511,9 +510,18 @@ class DirectCvode:
             self._CVodeGetRootInfo(self.cvode_mem, np.ctypeslib.as_ctypes(roots))
             return True, roots, self._t_ret.value
         if flag < 0:
-            info = self.error_info or (flag, "CVode", "", "")
-            raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
+            raise self._cvode_error(flag, "CVode")
         return False, self._no_roots, self._t_ret.value
+
+    def _raise_fmi_failure(self) -> None:
+        """An FMI call that failed in the C code (a callback, or NativePass) as FMPy's exception."""
+        context = self.context
+        if context is not None and context.failed_function:
+            raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
+
+    def _cvode_error(self, flag: int, function: str) -> RuntimeError:
+        info = self.error_info or (flag, function, "", "")
+        return RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
 
     def native_pass(self, needs_completed: bool, z_now: np.ndarray, z_prev: np.ndarray) -> NativePass | None:
         """``NativePass`` with the C callbacks, else None."""
@@ -561,7 +569,6 @@ class NativePass:
         lib = native.library()
         assert lib is not None and solver.context is not None
         self.solver = solver
-        self.context = solver.context
         functions = solver.calls.instance._functions
         self.state = native.Pass(
             context=ctypes.addressof(solver.context), get_x=native.address(functions["fmi2GetContinuousStates"]),
@@ -574,12 +581,9 @@ class NativePass:
         self._address = ctypes.addressof(self.state)
         self._pass, self._restart = lib.orchestrator_pass, lib.orchestrator_input_restart
 
-    def _raise(self, what: str) -> None:
-        context, flag = self.context, self.state.flag
-        if context.failed_function:
-            raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
-        info = self.solver.error_info or (flag, what, "", "")
-        raise RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
+    def _raise(self, function: str) -> None:
+        self.solver._raise_fmi_failure()
+        raise self.solver._cvode_error(self.state.flag, function)
 
     def run(self, target: float, end: float) -> native.Pass:
         if self._pass(self._address, target, end) != 0:
