@@ -15,6 +15,9 @@ parts, so the shares matter more than the seconds):
   recording         building the row and writing result.csv
   setup_shutdown    instantiation, initialization, terminate/free
   master_other      everything else in the loop (progress, bookkeeping)
+With a Co-Simulation plant the loop runs in C (orchestrator.csloop), which times its own parts by these
+categories (``CsLoop.timing``); the Python around it (the recorder's block writes, the last row, progress) is
+profiled as before.
 Right-hand-side evaluations per simulated second: the RHS callback's call count (ME), or CVODE's counters
 that the plant's Co-Simulation interface logs under ``logAll`` (a separate run with that category on).
 """
@@ -125,7 +128,20 @@ def breakdown(case: Case) -> dict[str, Any]:
     from orchestrator import recorder as r
     from orchestrator.runner import cleanup
 
+    from orchestrator import csloop
+
     plan = _prepare(case)
+    loops: list[csloop.CsLoop] = []
+    build = csloop.build
+
+    def timed_build(master: m.Master) -> csloop.CsLoop | None:
+        loop = build(master)
+        if loop is not None:
+            loop.timing = True
+            loops.append(loop)
+        return loop
+
+    csloop.build = timed_build  # type: ignore[assignment]
     with tempfile.TemporaryDirectory(prefix="bench_prof_") as tmp:
         recorder = r.Recorder(Path(tmp) / "result.csv", plan.record)
 
@@ -143,6 +159,7 @@ def breakdown(case: Case) -> dict[str, Any]:
             result = master.run()
             profiler.disable()
         finally:
+            csloop.build = build  # type: ignore[assignment]
             cleanup(plan)
     raw: dict[Key, Any] = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     solver_class = type(master.plant.solver) if isinstance(master.plant, p.MePlant) else None
@@ -181,9 +198,12 @@ def breakdown(case: Case) -> dict[str, Any]:
         "controller_steps": controller_do_step,
         "controller_io": max(steps_total - controller_do_step, 0.0),
         "sensor_stage": _cum(raw, m.Master._sense),
-        "recording": _cum(raw, m.Master._row),
+        "recording": _cum(raw, m.Master._row) + _cum(raw, r.Recorder.native_rows),
         "setup_shutdown": _cum(raw, m.Master._build) + _cum(raw, m.Master._initialize) + _cum(raw, m.Master._shutdown),
     }
+    for loop in loops:  # the C loop's own timing
+        for name, seconds in loop.seconds.items():
+            parts[name] += seconds
     # indicator checks inside advance were counted twice (advance and event_indicators)
     parts["master_other"] = max(total - sum(parts.values()) + _cum(raw, m.Master._event_row)
                                 - _cum_from(raw, m.Master._read_plant, m.Master._event_row)
@@ -193,6 +213,7 @@ def breakdown(case: Case) -> dict[str, Any]:
         "scenario": case.label,
         "status": result.status,
         "profiled_wall_time": round(total, 4),
+        "loop": "C (orchestrator.csloop)" if loops else "Python",
         "seconds": {k: round(v, 4) for k, v in parts.items()},
         "share": {k: round(v / total, 3) for k, v in parts.items()},
     }

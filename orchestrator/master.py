@@ -18,6 +18,9 @@ Per step the loop works on buffers resolved once: plant values are read into the
 fall flag, the row); a controller's inputs are written straight into its input buffer, and setting them,
 its doStep and reading its outputs are one ``CallList``; the row is gathered from the buffers
 (``rows.RowPlan``). The garbage collector is off during the loop (the loop makes no reference cycles).
+With a Co-Simulation plant the same loop runs in C (``orchestrator.csloop``: the same calls in the same order,
+the same result.csv) when the run is of the kinds it knows, and returns here for the recorder's blocks, the
+progress display, the fall, the end and failures.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from orchestrator import csloop
 from orchestrator.batch import CallList
 from orchestrator.errors import ScenarioError, UserError
 from orchestrator.fmi import Block, SlaveCalls, Writer, set_values
@@ -360,7 +364,14 @@ class Master:
                 self._event_row
             progress, n_steps, stop_on_fall = self.progress, plan.n_steps, scenario.stop_on_fall
             fall_values, fall_index = self._fall_flag if self._fall_flag is not None else ((0,), 0)
-            while True:
+            loop = csloop.build(self) if isinstance(self.plant, CsPlant) else None
+            if loop is not None:  # the same loop in C
+                at = [t, k]
+                try:
+                    status, reason, fall_time = self._run_in_c(loop, at, started)
+                finally:
+                    t, k = at
+            while loop is None:
                 t = t0 + k * h
                 self._where = ("plant at t = ", t, " s")
                 read_plant()
@@ -417,6 +428,42 @@ class Master:
             self._shutdown()
         events = self.plant.events if self.plant is not None else []
         return RunResult(status, reason, t, fall_time, wallclock.perf_counter() - started, events, k)
+
+    def _run_in_c(self, loop: csloop.CsLoop, at: list[Any], started: float) -> tuple[str, str, float | None]:
+        """The loop of ``run`` in C (``orchestrator.csloop``), from its first step; ``at`` follows [t, k]. C
+        returns for what Python does: the recorder's block, the progress display, the fall, the end, a
+        failure (raised here as the Python loop raises it)."""
+        scenario, plan = self.scenario, self.plan
+        t0, h = scenario.start_time, plan.base_step
+        status, reason, fall_time = "completed", "", None
+        k, phase = 0, 0
+        loop.start()
+        while True:
+            code, k, phase, which, failed = loop.run(k, phase)
+            t = t0 + k * h
+            at[:] = [t, k]
+            if code == csloop.BLOCK:
+                continue
+            if code == csloop.PROGRESS:
+                assert self.progress is not None
+                self.progress(t, scenario.stop_time, wallclock.perf_counter() - started)
+                continue
+            if code == csloop.FELL:
+                status = "fell"
+                fall_time = self.fall_time if self.fall_time is not None else t
+                reason = f"the plant fell at t = {fall_time:.6g} s{self._fall_cause()}"
+                if scenario.stop_on_fall:
+                    self._row(t)
+                    return status, reason, fall_time
+                continue
+            if code == csloop.END:
+                self._row(t)
+                return status, reason, fall_time
+            if code == csloop.DISCARD:
+                self._where = ("plant integration from t = ", t, " s")
+                assert isinstance(self.plant, CsPlant)
+                raise self.plant.discarded()
+            raise loop.failure(k, which, failed)
 
     def _event_row(self, t: float) -> None:
         """At an event inside an interval: a fall that starts there is timed there, and (record_events) a row

@@ -423,12 +423,16 @@ class CsPlant(_PlantBase):
         except FMICallException as exc:
             if exc.status != fmi2Discard:
                 raise
-            # A discarded step ends the run where the FMU stopped (for the plant: a fall with stop_on_fall).
-            stopped = self.instance.getRealStatus(fmi2LastSuccessfulTime)
-            self.time = stopped
-            raise PlantStop("terminated", f"the plant stopped its step at t = {stopped:.6g} s", stopped) from None
+            raise self.discarded() from None
         self.time = t_next
         return []
+
+    def discarded(self) -> PlantStop:
+        """After a discarded doStep: the run ends where the FMU stopped (for the plant: a fall with
+        stop_on_fall)."""
+        stopped = self.instance.getRealStatus(fmi2LastSuccessfulTime)
+        self.time = stopped
+        return PlantStop("terminated", f"the plant stopped its step at t = {stopped:.6g} s", stopped)
 
     def terminate(self) -> None:
         self.instance.terminate()

@@ -202,6 +202,21 @@ class Recorder:
         if self._n == self.block_rows or wallclock.perf_counter() - self._last_write > self.flush_seconds:
             self._write_block()
 
+    def native_block(self) -> tuple[int, int, int]:
+        """For a loop in C that appends rows itself: (address of the block, rows in it, its capacity)."""
+        return self._block_address, self._n, self.block_rows
+
+    def flush_deadline(self) -> float:
+        """The ``perf_counter`` time after which the next row writes the block."""
+        return self._last_write + self.flush_seconds
+
+    def native_rows(self, n: int) -> None:
+        """The block holds ``n`` rows now (appended by C); written when full or after ``flush_seconds``, as
+        ``sample_row`` does."""
+        self._n = n
+        if self._n == self.block_rows or wallclock.perf_counter() - self._last_write > self.flush_seconds:
+            self._write_block()
+
     @property
     def last_time(self) -> float:
         """The time of the last row (-inf before the first)."""

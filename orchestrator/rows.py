@@ -70,6 +70,15 @@ class RowPlan:
         self._gather = self.gather.fast
         self.driven_inputs = [(i, name) for i, name in self.inputs if name in set(driven)]
 
+    def prime_inputs(self, input_version: int, current_inputs: dict[str, Any]) -> None:
+        """The held inputs' cells as ``fill`` sets them (for a loop that fills rows in C and updates the driven
+        inputs' cells itself)."""
+        if self.input_version != input_version:
+            inputs = self.inputs if self.input_version < 0 else self.driven_inputs
+            self.input_version = input_version
+            for i, name in inputs:
+                self._cells[i] = number(current_inputs.get(name, math.nan))
+
     def fill(self, t: float, input_version: int, current_inputs: dict[str, Any]) -> np.ndarray:
         """The row of t from the buffers as they are now; ``current_inputs`` is read only when
         ``input_version`` differs from the last call's."""
@@ -82,8 +91,5 @@ class RowPlan:
             for i, instance, port in self.other:
                 cells[i] = number(self.other_value(instance, port))
         if self.input_version != input_version:  # the held inputs stay in the buffer otherwise
-            inputs = self.inputs if self.input_version < 0 else self.driven_inputs
-            self.input_version = input_version
-            for i, name in inputs:
-                cells[i] = number(current_inputs.get(name, math.nan))
+            self.prime_inputs(input_version, current_inputs)
         return self.row

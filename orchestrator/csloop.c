@@ -1,0 +1,448 @@
+/* The master's communication loop with a Co-Simulation plant, in C (orchestrator/csloop.py builds the program).
+
+run(program, k, phase, block, rows, capacity, deadline) goes on with the loop of orchestrator/master.py from step k at
+phase (0: the start of step k; 1: after the plant's outputs were read and the fall flag checked; 2: after the
+row of t_k was recorded) and makes, step by step, the FMI calls the Python loop makes, in its order, with the
+same arithmetic: read the plant's outputs; the sensor chains; each controller due at t_k (its inputs, doStep,
+its outputs, the actuation delay); the plant's inputs (intent schedules and controller outputs; the changed
+ones set, one call per type in the order of the first changed index, and the outputs read again); the row of
+t_k into the recorder's block; the plant's doStep to t_k+1. It returns to Python when something needs it,
+as (code, k, phase, rows, list, failed):
+  END       k == n_steps, the outputs of t_k read (phase 1): the last row is Python's;
+  FELL      the fall flag has just become true at t_k (phase 1);
+  BLOCK     the block is full after the row of t_k, or the monotonic clock (perf_counter's) is past the
+            deadline, the time the recorder writes its block by (phase 2);
+  PROGRESS  every 20 steps when the program asks for it (phase 0 of the next step);
+  FAILED    an FMI call returned a status above fmi2Warning: list -1 the plant's reads, -2 its reads after
+            setting inputs, -3 setting its inputs (failed = 8 * type + status, type 0 Real, 1 Integer,
+            2 Boolean), -4 its doStep; c >= 0 controller c's calls; otherwise failed = 8 * call + status;
+  DISCARD   the plant's doStep returned fmi2Discard (the step from t_k).
+Every address is of memory the caller keeps alive. The GIL stays held (an FMU's logger calls into Python).
+*/
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <time.h> /* clock_gettime: Python.h defines _POSIX_C_SOURCE */
+#include <stddef.h>
+#include <string.h>
+
+typedef int (*vector_fn)(void *, const void *, size_t, void *);
+typedef int (*step_fn)(void *, double, double, int);
+
+enum { END, FELL, BLOCK, PROGRESS, FAILED, DISCARD };
+enum { LIST_READ = -1, LIST_REREAD = -2, LIST_SET = -3, LIST_STEP = -4 };
+/* what the time of a step goes to, when the program asks for the timing (the benchmarks' cost breakdown) */
+enum { T_PLANT_IO, T_SENSORS, T_CONTROLLER_STEPS, T_CONTROLLER_IO, T_RECORDING, T_DO_STEP, N_TIMES };
+enum { SAMPLE_HOLD = 1, QUANTIZE, NOISE, AFFINE, SATURATE, DELAY, FILTER };
+
+/* As in fmicalls.c (batch.CallList's table). */
+typedef struct {
+    long kind; /* 0: a vector get/set, 1: fmi2DoStep */
+    void *function;
+    void *component;
+    const void *refs; /* value references; fmi2DoStep: double[2] {t, h} */
+    size_t n;
+    void *values;
+} Call;
+
+/* A value in a float64 or an int32 buffer. */
+typedef struct {
+    const void *buffer;
+    long is_int;
+    long index;
+} Cell;
+
+typedef struct {
+    long kind;
+    double a, b;       /* quantize: lsb; noise: mean, std; affine: gain, offset; saturate: low, high */
+    long every, count; /* sample_hold: period in samples, samples so far */
+    double held;       /* sample_hold */
+    double *data;      /* delay: its ring of samples; noise: the drawn normal samples, one per call */
+    long size, pos;    /* delay: ring size and position; noise: the next sample */
+    long filled;       /* delay: the ring holds samples; filter: its state is set */
+    /* filter: b and a of size + 1 coefficients (a[0] = 1), its state in data (size values), set at the first
+       sample to x * initial (steady) or to zero */
+    const double *b_coef, *a_coef, *initial;
+    long steady;
+} Stage;
+
+typedef struct {
+    Cell source;
+    Stage *stages;
+    long n_stages;
+    double value; /* the last sample */
+} Chain;
+
+/* A controller input: a chain's value (chain >= 0) or a buffer cell; Real: gain * value + offset. */
+typedef struct {
+    long chain;
+    Cell source;
+    long real;
+    double gain, offset;
+} Source;
+
+typedef struct {
+    long ratio;
+    double *cells; /* the writer's buffer, one cell per source */
+    Source *sources;
+    long n_sources;
+    double *step; /* t, h of the doStep */
+    const Call *calls;
+    long n_calls;
+    /* actuation delay (delay > 0): a ring of delay + 1 snapshots of the outputs (Real, Integer, Boolean, as
+       doubles) of n_real + n_int + n_bool values; the plant sees applied */
+    long delay, steps;
+    const double *real;
+    const int *integer, *boolean;
+    long n_real, n_int, n_bool;
+    double *ring;
+    const double *applied;
+} Controller;
+
+/* A plant input: an intent schedule (schedule >= 0) or a controller output (controller's buffer cell, or
+   position in its applied snapshot when delayed); set as type 0 Real, 1 Integer, 2 Boolean. */
+typedef struct {
+    long schedule;
+    long controller;
+    Cell source;
+    long position;
+    long real;
+    double gain, offset;
+    long type;
+    unsigned int vr;
+    double held;
+    long cell; /* its column in the row, or -1 */
+} Input;
+
+/* An intent schedule (orchestrator.intent.Schedule): events start, end, value; before[i] the value before
+   event i; final after the last. */
+typedef struct {
+    const double *start, *end, *value, *before;
+    long n;
+    double final;
+    long cursor;
+    double since;
+} Schedule;
+
+typedef struct {
+    long kind; /* as fmicalls.c's Gather */
+    const void *source;
+    const long *from;
+    const long *to;
+    long n;
+} Gather;
+
+typedef struct {
+    double t0, h;
+    long n_steps;
+    long progress; /* return every 20 steps */
+    long fell;     /* the fall was reported */
+    const Call *reads;
+    long n_reads;
+    const int *fall_flag; /* NULL: no fallen output */
+    Chain *chains;
+    long n_chains;
+    Controller *controllers;
+    long n_controllers;
+    Schedule *schedules;
+    long n_schedules;
+    Input *inputs;
+    long n_inputs;
+    long changes; /* times the plant's inputs changed */
+    void *set_function[3];
+    void *component;
+    unsigned int *set_refs; /* n_inputs each */
+    double *set_real;
+    int *set_int;
+    double *row;
+    long width;
+    const Gather *gathers;
+    long n_gathers;
+    const long *sensed_cell; /* n_chains: a chain's column, or -1 */
+    const Call *step_call;   /* the plant's doStep, t and h from its double[2] */
+    double *step;
+    long timing;             /* add up seconds[] (some 0.5 us a step more) */
+    double seconds[N_TIMES];
+    double lap;
+} Program;
+
+/* time.perf_counter's clock, in seconds */
+static double monotonic(void) {
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+}
+
+/* With timing on: the time since the last lap goes to seconds[slot]. */
+static void lap(Program *p, int slot) {
+    if (p->timing) {
+        double now = monotonic();
+        p->seconds[slot] += now - p->lap;
+        p->lap = now;
+    }
+}
+
+static long run_calls(const Call *calls, long count) {
+    long i;
+    for (i = 0; i < count; i++) {
+        const Call *c = calls + i;
+        int s;
+        if (c->kind == 1) {
+            const double *th = (const double *)c->refs;
+            s = ((step_fn)c->function)(c->component, th[0], th[1], 1);
+        } else {
+            if (c->n == 0) continue;
+            s = ((vector_fn)c->function)(c->component, c->refs, c->n, c->values);
+        }
+        if (s > 1) return 8 * i + (s & 7);
+    }
+    return -1;
+}
+
+static double cell_value(const Cell *c) {
+    return c->is_int ? (double)((const int *)c->buffer)[c->index] : ((const double *)c->buffer)[c->index];
+}
+
+/* One sample through a stage, as orchestrator.sensors computes it. */
+static double stage(Stage *s, double x) {
+    double y;
+    switch (s->kind) {
+    case SAMPLE_HOLD:
+        if (s->count % s->every == 0) s->held = x;
+        s->count++;
+        return s->held;
+    case QUANTIZE:
+        return s->a * floor(x / s->a + 0.5);
+    case NOISE:
+        return x + s->a + s->b * s->data[s->pos++];
+    case AFFINE:
+        return s->a * x + s->b;
+    case SATURATE: /* min(max(x, low), high) */
+        y = s->a > x ? s->a : x;
+        return s->b < y ? s->b : y;
+    case DELAY:
+        if (s->size == 0) return x;
+        if (!s->filled) {
+            long i;
+            for (i = 0; i < s->size; i++) s->data[i] = x;
+            s->filled = 1;
+        }
+        y = s->data[s->pos];
+        s->data[s->pos] = x;
+        s->pos = (s->pos + 1) % s->size;
+        return y;
+    case FILTER: /* scipy.signal.lfilter, direct form II transposed, with its operations in its order */
+        if (!s->filled) {
+            long i;
+            for (i = 0; i < s->size; i++) s->data[i] = s->steady ? s->initial[i] * x : 0.0;
+            s->filled = 1;
+        }
+        if (s->size == 0) return x * s->b_coef[0];
+        {
+            long n;
+            double *z = s->data;
+            y = z[0] + s->b_coef[0] * x;
+            for (n = 0; n < s->size - 1; n++) z[n] = z[n + 1] + x * s->b_coef[n + 1] - y * s->a_coef[n + 1];
+            z[s->size - 1] = x * s->b_coef[s->size] - y * s->a_coef[s->size];
+        }
+        return y;
+    default:
+        return x;
+    }
+}
+
+static double schedule_value(Schedule *s, double t) {
+    long i = t >= s->since ? s->cursor : 0;
+    s->since = t;
+    while (i < s->n) {
+        if (t + 1e-9 < s->start[i]) {
+            s->cursor = i;
+            return s->before[i];
+        }
+        if (s->end[i] > s->start[i] && t < s->end[i] - 1e-9) {
+            double v = s->before[i], fraction = (t - s->start[i]) / (s->end[i] - s->start[i]);
+            s->cursor = i;
+            return v + fraction * (s->value[i] - v);
+        }
+        i++;
+    }
+    s->cursor = i;
+    return s->final;
+}
+
+static void snapshot(Controller *c) {
+    double *slot = c->ring + (c->steps % (c->delay + 1)) * (c->n_real + c->n_int + c->n_bool);
+    long i, n = 0;
+    for (i = 0; i < c->n_real; i++) slot[n++] = c->real[i];
+    for (i = 0; i < c->n_int; i++) slot[n++] = (double)c->integer[i];
+    for (i = 0; i < c->n_bool; i++) slot[n++] = (double)c->boolean[i];
+    c->applied = c->ring + ((c->steps + 1) % (c->delay + 1)) * (c->n_real + c->n_int + c->n_bool);
+}
+
+/* The controllers due at step k; -1, or the failing controller (its failure code in *failed). */
+static long step_controllers(Program *p, long k, double t, long *failed) {
+    long c, i;
+    for (c = 0; c < p->n_controllers; c++) {
+        Controller *ctl = p->controllers + c;
+        if (k % ctl->ratio) continue;
+        for (i = 0; i < ctl->n_sources; i++) {
+            const Source *s = ctl->sources + i;
+            double v = s->chain >= 0 ? p->chains[s->chain].value : cell_value(&s->source);
+            ctl->cells[i] = s->real ? s->gain * v + s->offset : v;
+        }
+        ctl->step[0] = t;
+        lap(p, T_CONTROLLER_IO);
+        *failed = run_calls(ctl->calls, ctl->n_calls);
+        lap(p, T_CONTROLLER_STEPS);
+        if (*failed >= 0) return c;
+        if (ctl->delay > 0) {
+            ctl->steps++;
+            snapshot(ctl);
+        }
+    }
+    return -1;
+}
+
+static double input_value(Program *p, Input *in, double t) {
+    double v;
+    if (in->schedule >= 0) return schedule_value(p->schedules + in->schedule, t);
+    if (in->position >= 0)
+        v = p->controllers[in->controller].applied[in->position];
+    else
+        v = cell_value(&in->source);
+    return in->real ? in->gain * v + in->offset : v;
+}
+
+/* The plant's inputs at t: 1 if any changed (and was set), 0 if none, -(8 * type + status) - 1 on failure. */
+static long set_inputs(Program *p, double t) {
+    long i, j, order[3], n_order = 0, count[3] = {0, 0, 0}, changed = 0;
+    long first[3] = {-1, -1, -1};
+    for (i = 0; i < p->n_inputs; i++) {
+        Input *in = p->inputs + i;
+        double v = input_value(p, in, t);
+        if (v != in->held) { /* as Python's held != value (true for a NaN too) */
+            long type = in->type, n;
+            if (first[type] < 0) {
+                first[type] = i;
+                order[n_order++] = type;
+            }
+            n = count[type]++;
+            p->set_refs[type * p->n_inputs + n] = in->vr;
+            if (type == 0)
+                p->set_real[n] = v;
+            else
+                p->set_int[type * p->n_inputs + n] = type == 1 ? (int)nearbyint(v) : v != 0.0;
+            in->held = v;
+            changed = 1;
+        }
+    }
+    if (!changed) return 0;
+    p->changes++;
+    for (i = 0; i < p->n_inputs; i++)
+        if (p->inputs[i].cell >= 0) p->row[p->inputs[i].cell] = p->inputs[i].held;
+    for (j = 0; j < n_order; j++) {
+        long type = order[j];
+        void *values = type == 0 ? (void *)p->set_real : (void *)(p->set_int + type * p->n_inputs);
+        int s = ((vector_fn)p->set_function[type])(p->component, p->set_refs + type * p->n_inputs,
+                                                    (size_t)count[type], values);
+        if (s > 1) return -(8 * type + (s & 7)) - 1;
+    }
+    return 1;
+}
+
+static void fill_row(Program *p, double t) {
+    long g, i;
+    p->row[0] = t;
+    for (g = 0; g < p->n_gathers; g++) {
+        const Gather *q = p->gathers + g;
+        if (q->kind == 0) {
+            const double *source = (const double *)q->source;
+            for (i = 0; i < q->n; i++) p->row[q->to[i]] = source[q->from[i]];
+        } else {
+            const int *source = (const int *)q->source;
+            for (i = 0; i < q->n; i++) p->row[q->to[i]] = (double)source[q->from[i]];
+        }
+    }
+    for (i = 0; i < p->n_chains; i++)
+        if (p->sensed_cell[i] >= 0) p->row[p->sensed_cell[i]] = p->chains[i].value;
+}
+
+static PyObject *result(long code, long k, long phase, long rows, long list, long failed) {
+    return Py_BuildValue("(llllll)", code, k, phase, rows, list, failed);
+}
+
+static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    Program *p;
+    long k, phase, rows, capacity, failed, c, i;
+    double *block, deadline;
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "run(program, k, phase, block, rows, capacity, deadline)");
+        return NULL;
+    }
+    p = (Program *)PyLong_AsVoidPtr(args[0]);
+    k = PyLong_AsLong(args[1]);
+    phase = PyLong_AsLong(args[2]);
+    block = (double *)PyLong_AsVoidPtr(args[3]);
+    rows = PyLong_AsLong(args[4]);
+    capacity = PyLong_AsLong(args[5]);
+    deadline = PyFloat_AsDouble(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    if (p->timing) p->lap = monotonic();
+    for (;;) {
+        double t = p->t0 + (double)k * p->h;
+        if (phase == 0) {
+            failed = run_calls(p->reads, p->n_reads);
+            lap(p, T_PLANT_IO);
+            if (failed >= 0) return result(FAILED, k, 0, rows, LIST_READ, failed);
+            if (p->fall_flag != NULL && *p->fall_flag && !p->fell) {
+                p->fell = 1;
+                return result(FELL, k, 1, rows, 0, 0);
+            }
+        }
+        if (phase <= 1) {
+            long set;
+            if (k == p->n_steps) return result(END, k, 1, rows, 0, 0);
+            for (i = 0; i < p->n_chains; i++) {
+                Chain *ch = p->chains + i;
+                double x = cell_value(&ch->source);
+                long s;
+                for (s = 0; s < ch->n_stages; s++) x = stage(ch->stages + s, x);
+                ch->value = x;
+            }
+            lap(p, T_SENSORS);
+            c = step_controllers(p, k, t, &failed);
+            lap(p, T_CONTROLLER_IO);
+            if (c >= 0) return result(FAILED, k, 1, rows, c, failed);
+            set = set_inputs(p, t);
+            if (set < 0) return result(FAILED, k, 1, rows, LIST_SET, -set - 1);
+            if (set > 0) {
+                failed = run_calls(p->reads, p->n_reads);
+                if (failed >= 0) return result(FAILED, k, 1, rows, LIST_REREAD, failed);
+            }
+            lap(p, T_PLANT_IO);
+            fill_row(p, t);
+            memcpy(block + rows * p->width, p->row, sizeof(double) * (size_t)p->width);
+            rows++;
+            lap(p, T_RECORDING);
+            if (rows == capacity || monotonic() > deadline) return result(BLOCK, k, 2, rows, 0, 0);
+        }
+        /* phase 2: the plant's doStep from t_k to t_k+1 */
+        p->step[0] = t;
+        p->step[1] = (p->t0 + (double)(k + 1) * p->h) - t;
+        failed = run_calls(p->step_call, 1);
+        lap(p, T_DO_STEP);
+        if (failed >= 0) return result((failed & 7) == 2 ? DISCARD : FAILED, k, 2, rows, LIST_STEP, failed);
+        k++;
+        phase = 0;
+        if (p->progress && k % 20 == 0) return result(PROGRESS, k, 0, rows, 0, 0);
+    }
+}
+
+static PyMethodDef methods[] = {
+    {"run", (PyCFunction)(void (*)(void))py_run, METH_FASTCALL, "the Co-Simulation loop from step k"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "csloop", NULL, -1, methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit_csloop(void) { return PyModule_Create(&module); }

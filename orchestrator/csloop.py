@@ -1,0 +1,375 @@
+"""The master's loop with a Co-Simulation plant, in C (``csloop.c``, compiled on first use by ``cbuild``).
+
+With a Co-Simulation plant a communication step is a few microseconds of FMI calls and the plant's doStep, and
+the interpreter work around them (some 20 us a step: reading buffers, the sensor stages, the schedules, the
+input comparison, the row) was a third of the 40 s trial's wall time. ``CsLoop`` hands the loop of
+``orchestrator.master`` to C: the same FMI calls in the same order, the same arithmetic (``-ffp-contract=off``
+is not needed: the module is built without FMA instructions), so ``result.csv`` is byte-identical to the
+Python loop's (``tests/test_orch_fast_paths.py``). C returns to Python for what needs Python: a full block of
+rows (the recorder writes it), the progress display, the fall, the end, a failed call.
+
+It runs when everything of the run is of a kind it knows: the plant and every controller on the direct calls
+(``orchestrator.fmi``), every controller's inputs Real (``_Controller.direct``), schedules and inputs of
+numbers, recorded columns from buffers, the block recorder (not ``writer="csv"``); every sensor stage is. The
+IIR filters (lowpass, butterworth) compute what ``scipy.signal.lfilter`` computes, in its order of
+operations. Otherwise, or without the compiled module, the Python loop runs.
+"""
+
+from __future__ import annotations
+
+import math
+from ctypes import Structure, addressof, c_double, c_long, c_uint, c_void_p
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+
+from orchestrator import batch, cbuild
+from orchestrator.fmi import _GET_SET, kind_of
+from orchestrator.sensors import Affine, Delay, Filter, Noise, Quantize, Saturate, SampleHold
+
+if TYPE_CHECKING:
+    from orchestrator.master import Master
+
+END, FELL, BLOCK, PROGRESS, FAILED, DISCARD = range(6)
+LIST_READ, LIST_REREAD, LIST_SET, LIST_STEP = -1, -2, -3, -4
+SET_TYPES = ("Real", "Integer", "Boolean")
+STAGE_KINDS = {SampleHold: 1, Quantize: 2, Noise: 3, Affine: 4, Saturate: 5, Delay: 6, Filter: 7}
+# what C's timing (``CsLoop.timing``) adds up, in the order of its seconds
+TIMES = ("plant_io", "sensor_stage", "controller_steps", "controller_io", "recording", "plant_cs_doStep")
+
+
+class Cell(Structure):
+    _fields_ = [("buffer", c_void_p), ("is_int", c_long), ("index", c_long)]
+
+
+class Stage(Structure):
+    _fields_ = [("kind", c_long), ("a", c_double), ("b", c_double), ("every", c_long), ("count", c_long),
+                ("held", c_double), ("data", c_void_p), ("size", c_long), ("pos", c_long), ("filled", c_long),
+                ("b_coef", c_void_p), ("a_coef", c_void_p), ("initial", c_void_p), ("steady", c_long)]
+
+
+class Chain(Structure):
+    _fields_ = [("source", Cell), ("stages", c_void_p), ("n_stages", c_long), ("value", c_double)]
+
+
+class Source(Structure):
+    _fields_ = [("chain", c_long), ("source", Cell), ("real", c_long), ("gain", c_double), ("offset", c_double)]
+
+
+class Controller(Structure):
+    _fields_ = [("ratio", c_long), ("cells", c_void_p), ("sources", c_void_p), ("n_sources", c_long),
+                ("step", c_void_p), ("calls", c_void_p), ("n_calls", c_long), ("delay", c_long), ("steps", c_long),
+                ("real", c_void_p), ("integer", c_void_p), ("boolean", c_void_p), ("n_real", c_long),
+                ("n_int", c_long), ("n_bool", c_long), ("ring", c_void_p), ("applied", c_void_p)]
+
+
+class Input(Structure):
+    _fields_ = [("schedule", c_long), ("controller", c_long), ("source", Cell), ("position", c_long),
+                ("real", c_long), ("gain", c_double), ("offset", c_double), ("type", c_long), ("vr", c_uint),
+                ("held", c_double), ("cell", c_long)]
+
+
+class Schedule(Structure):
+    _fields_ = [("start", c_void_p), ("end", c_void_p), ("value", c_void_p), ("before", c_void_p), ("n", c_long),
+                ("final", c_double), ("cursor", c_long), ("since", c_double)]
+
+
+class Program(Structure):
+    _fields_ = [("t0", c_double), ("h", c_double), ("n_steps", c_long), ("progress", c_long), ("fell", c_long),
+                ("reads", c_void_p), ("n_reads", c_long), ("fall_flag", c_void_p), ("chains", c_void_p),
+                ("n_chains", c_long), ("controllers", c_void_p), ("n_controllers", c_long), ("schedules", c_void_p),
+                ("n_schedules", c_long), ("inputs", c_void_p), ("n_inputs", c_long), ("changes", c_long),
+                ("set_function", c_void_p * 3), ("component", c_void_p), ("set_refs", c_void_p),
+                ("set_real", c_void_p), ("set_int", c_void_p), ("row", c_void_p), ("width", c_long),
+                ("gathers", c_void_p), ("n_gathers", c_long), ("sensed_cell", c_void_p), ("step_call", c_void_p),
+                ("step", c_void_p), ("timing", c_long), ("seconds", c_double * 6), ("lap", c_double)]
+
+
+class Unsupported(Exception):
+    """Something of the run the C loop does not do (the Python loop runs instead)."""
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool | int | float):
+        return float(value)
+    raise Unsupported(f"a value {value!r} that is not a number")
+
+
+def _cell(values: Any, index: int) -> Cell:
+    """The cell ``values[index]`` of a buffer view (a memoryview of a float64 or int32 numpy buffer)."""
+    array = np.asarray(values)
+    if array.dtype not in (np.float64, np.int32) or not array.flags.c_contiguous:
+        raise Unsupported("a buffer that is not float64 or int32")
+    return Cell(array.ctypes.data, int(array.dtype == np.int32), index)
+
+
+class CsLoop:
+    """The program of one run's loop (``build``), and ``run`` that goes on with it from step k."""
+
+    def __init__(self, master: Master, module: Any) -> None:
+        self.master = master
+        self.module = module
+        self._keep: list[Any] = []  # every buffer and table the program points to
+        self._noise: list[tuple[Stage, Noise]] = []
+        plan, scenario = master.plan, master.scenario
+        plant = master.plant
+        p = self.program = Program()
+        p.t0, p.h, p.n_steps = scenario.start_time, plan.base_step, plan.n_steps
+        p.progress = int(master.progress is not None and getattr(master.progress, "enabled", True))
+        reads = master.plant_reader._reads
+        if master.plant_reader.string or not plant.calls.raw:
+            raise Unsupported("the plant's String outputs or FMPy's wrappers")
+        p.reads, p.n_reads = self._table(reads), len(reads.calls)
+        if master._fall_flag is not None:
+            values, index = master._fall_flag
+            cell = _cell(values, index)
+            p.fall_flag = cell.buffer + 4 * index if cell.is_int else None
+            if not cell.is_int:
+                raise Unsupported("a fallen output that is not Boolean")
+        self.chains = list(master.chains.values())
+        chain_index = {id(chain): i for i, chain in enumerate(self.chains)}
+        self._chains = (Chain * max(len(self.chains), 1))()
+        for i, (chain, values, index) in enumerate(master._sensors):
+            assert chain is self.chains[i]
+            stages = (Stage * max(len(chain.stages), 1))()
+            for j, stage in enumerate(chain.stages):
+                self._stage(stages[j], stage)
+            self._keep.append(stages)
+            self._chains[i] = Chain(_cell(values, index), addressof(stages), len(chain.stages), math.nan)
+        p.chains, p.n_chains = addressof(self._chains), len(self.chains)
+        self._controllers(master, chain_index)
+        self._inputs(master)
+        self._row(master, chain_index)
+        step_calls = plant._step_calls
+        if step_calls is None:
+            raise Unsupported("the plant's doStep through FMPy")
+        p.step_call, p.step = self._table(step_calls), plant._step.ctypes.data
+        self._changes = 0
+        # last, when nothing can be refused any more: a noise stage's normal samples, one per step, drawn now
+        # (the numbers its generator gives one at a time to the Python stage)
+        for target, stage in self._noise:
+            target.data = self._array(stage.rng.standard_normal(max(plan.n_steps, 1)))
+
+    # ---- the program ------------------------------------------------------------------------------------
+    def _table(self, calls: batch.CallList) -> int:
+        self._keep.append(calls)
+        return int(calls._table.ctypes.data) if calls.calls else 0
+
+    def _array(self, values: list[float], dtype: Any = np.float64) -> int:
+        array = np.ascontiguousarray(values, dtype=dtype)
+        self._keep.append(array)
+        return int(array.ctypes.data) if array.size else 0
+
+    def _stage(self, target: Stage, stage: Any) -> None:
+        kind = STAGE_KINDS.get(type(stage))
+        if kind is None:
+            raise Unsupported(f"the sensor stage {type(stage).__name__}")
+        target.kind = kind
+        if isinstance(stage, SampleHold):
+            target.every, target.count, target.held = stage.every, stage.count, _number(stage.held)
+        elif isinstance(stage, Quantize):
+            target.a = stage.lsb
+        elif isinstance(stage, Noise):
+            target.a, target.b = stage.mean, stage.std
+            self._noise.append((target, stage))
+        elif isinstance(stage, Affine):
+            target.a, target.b = stage.gain, stage.offset
+        elif isinstance(stage, Saturate):
+            target.a, target.b = stage.low, stage.high
+        elif isinstance(stage, Delay):
+            if stage.buffer:
+                raise Unsupported("a delay stage that has samples already")
+            target.size = stage.samples
+            target.data = self._array([0.0] * stage.samples)
+        elif isinstance(stage, Filter):
+            b, a = np.asarray(stage.b, dtype=np.float64), np.asarray(stage.a, dtype=np.float64)
+            if stage.z is not None or a[0] != 1.0:
+                raise Unsupported("a filter that has samples already, or is not normalized")
+            initial = stage.sps.lfilter_zi(b, a) if len(a) > 1 else np.zeros(0)
+            size = max(len(a), len(b))  # lfilter pads the shorter with zeros
+            b, a = np.pad(b, (0, size - len(b))), np.pad(a, (0, size - len(a)))
+            target.size = len(a) - 1
+            target.data = self._array([0.0] * target.size)
+            target.b_coef, target.a_coef, target.initial = self._array(b), self._array(a), self._array(initial)
+            target.steady = int(stage.initial == "steady")
+
+    def _controllers(self, master: Master, chain_index: dict[int, int]) -> None:
+        controllers = master._controller_list
+        self._controller_table = (Controller * max(len(controllers), 1))()
+        self._positions: list[dict[tuple[int, int], int]] = []
+        for c, controller in enumerate(controllers):
+            if not controller.direct or controller.step_calls is None:
+                raise Unsupported(f"controller '{controller.plan.name}' has inputs that are not all Real")
+            sources = (Source * max(len(controller.sources), 1))()
+            for i, chain, values, index, real, gain, offset in controller.sources:
+                cell = Cell() if chain is not None else _cell(values, index)
+                sources[i] = Source(chain_index[id(chain)] if chain is not None else -1, cell, int(real), gain, offset)
+            self._keep.append(sources)
+            reader = controller.reader
+            entry = Controller(ratio=controller.ratio, cells=np.asarray(controller.writer.view).ctypes.data,
+                               sources=addressof(sources), n_sources=len(controller.sources),
+                               step=controller.step_time.ctypes.data, calls=self._table(controller.step_calls),
+                               n_calls=len(controller.step_calls.calls), delay=controller.plan.actuation_delay,
+                               real=reader.real.ctypes.data, integer=reader.integer.ctypes.data,
+                               boolean=reader.boolean.ctypes.data, n_real=len(reader.real),
+                               n_int=len(reader.integer), n_bool=len(reader.boolean))
+            self._positions.append({(0, i): i for i in range(len(reader.real))}
+                                   | {(1, i): len(reader.real) + i for i in range(len(reader.integer))}
+                                   | {(2, i): len(reader.real) + len(reader.integer) + i
+                                      for i in range(len(reader.boolean))})
+            if entry.delay > 0:
+                # the outputs after initialization in every slot: what the plant sees for the first steps
+                first = [*controller.reader.real.tolist(), *controller.reader.integer.tolist(),
+                         *controller.reader.boolean.tolist()]
+                entry.ring = self._array(first * (entry.delay + 1))
+                entry.applied = entry.ring
+            self._controller_table[c] = entry
+        p = self.program
+        p.controllers, p.n_controllers = addressof(self._controller_table), len(controllers)
+
+    def _inputs(self, master: Master) -> None:
+        plant, p = master.plant, self.program
+        names = master._input_names
+        ports = plant.fmu.ports
+        setter = plant._setter
+        if setter is None or not setter.direct:
+            raise Unsupported("the plant's inputs through FMPy")
+        controllers = master._controller_list
+        columns = {name: column for column, name in master.rows.driven_inputs}
+        schedules = master._schedule_list
+        self._schedule_table = (Schedule * max(len(schedules), 1))()
+        for s, schedule in enumerate(schedules):
+            events = schedule.events
+            self._schedule_table[s] = Schedule(
+                self._array([e.start for e in events]), self._array([e.end for e in events]),
+                self._array([_number(e.value) for e in events]), self._array([_number(v) for v in schedule._before]),
+                len(events), _number(schedule._final), schedule._cursor, schedule._since)
+        p.schedules, p.n_schedules = addressof(self._schedule_table), len(schedules)
+        self._input_table = (Input * max(len(names), 1))()
+        for i, name in enumerate(names):
+            port = ports[name]
+            kind = kind_of(port)
+            if kind not in SET_TYPES:
+                raise Unsupported(f"the plant input {name} of type {kind}")
+            entry = Input(schedule=-1, controller=-1, position=-1, type=SET_TYPES.index(kind),
+                          vr=port.value_reference, held=_number(plant._held[i]), cell=columns.get(name, -1))
+            if i < len(schedules):
+                entry.schedule = i
+            else:
+                controller, kind_index, index, real, gain, offset = master._plant_links[i - len(schedules)]
+                c = controllers.index(controller)
+                entry.controller, entry.real, entry.gain, entry.offset = c, int(real), gain, offset
+                if controller.plan.actuation_delay > 0:
+                    entry.position = self._positions[c][(kind_index, index)]
+                else:
+                    entry.source = _cell(controller.outputs[kind_index], index)
+            self._input_table[i] = entry
+        p.inputs, p.n_inputs = addressof(self._input_table), len(names)
+        calls = plant.calls
+        for t, kind in enumerate(SET_TYPES):
+            p.set_function[t] = batch.address(calls.function(f"fmi2Set{kind}", _GET_SET))
+        p.component = calls.component
+        n = max(len(names), 1)
+        p.set_refs = self._array([0] * 3 * n, np.uint32)
+        p.set_real = self._array([0.0] * n)
+        p.set_int = self._array([0] * 3 * n, np.int32)
+        self._names = names
+
+    def _row(self, master: Master, chain_index: dict[int, int]) -> None:
+        rows, p = master.rows, self.program
+        if rows.other:
+            raise Unsupported("recorded columns read by name")
+        if master.recorder._csv is not None:
+            raise Unsupported("the csv.writer recorder")
+        sensed = [-1] * max(len(self.chains), 1)
+        for column, chain in rows.sensed:
+            if sensed[chain_index[id(chain)]] >= 0:
+                raise Unsupported("a sensed signal recorded twice")
+            sensed[chain_index[id(chain)]] = column
+        p.sensed_cell = self._array(sensed, np.int64)
+        p.row, p.width = rows.row.ctypes.data, len(rows.row)
+        gather = rows.gather
+        self._keep.append(gather)
+        p.gathers, p.n_gathers = (int(gather._table.ctypes.data), len(gather.parts)) if gather.parts else (0, 0)
+
+    @property
+    def timing(self) -> bool:
+        return bool(self.program.timing)
+
+    @timing.setter
+    def timing(self, on: bool) -> None:
+        """C adds up where the time of the steps goes (``seconds``; some 0.5 us a step more)."""
+        self.program.timing = int(on)
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        """With ``timing`` on: the seconds of the steps so far, by ``TIMES``."""
+        return dict(zip(TIMES, self.program.seconds))
+
+    # ---- running -----------------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Before the first step: the row's input cells as the first Python row has them."""
+        master = self.master
+        rows, plant = master.rows, master.plant
+        rows.prime_inputs(plant.input_version, plant.current_inputs)
+
+    def run(self, k: int, phase: int) -> tuple[int, int, int, int, int]:
+        """Goes on from step k at ``phase``; returns (code, k, phase, list, failed) with Python's view of the run
+        brought up to date (sensed values, the plant's inputs and time, the recorder's rows)."""
+        recorder = self.master.recorder
+        block, rows, capacity = recorder.native_block()
+        deadline = recorder.flush_deadline()
+        code, k, phase, rows, which, failed = self.module.run(addressof(self.program), k, phase, block, rows,
+                                                              capacity, deadline)
+        recorder.native_rows(rows)
+        self._sync(k, phase)
+        return code, k, phase, which, failed
+
+    def _sync(self, k: int, phase: int) -> None:
+        master = self.master
+        for chain, entry in zip(self.chains, self._chains):
+            chain.value = entry.value
+        plant = master.plant
+        p = self.program
+        if p.changes != self._changes:
+            self._changes = p.changes
+            for i, name in enumerate(self._names):
+                plant._held[i] = plant.current_inputs[name] = self._input_table[i].held
+            plant.input_version += 1
+            master.rows.input_version = plant.input_version
+        plant.time = p.t0 + k * p.h
+        if k > 0 or phase == 2:  # every controller steps at t_0
+            for controller in master._controller_list:
+                controller.stepped = True
+
+    def failure(self, k: int, which: int, failed: int) -> FMICallException:
+        """The exception a failed call of the Python loop raises, with the master's ``where`` set as there."""
+        master = self.master
+        t = self.program.t0 + k * self.program.h
+        if which >= 0:
+            controller = master._controller_list[which]
+            master._where = (controller.where_prefix, t, " s")
+            name = controller.step_calls.calls[failed >> 3].name  # type: ignore[union-attr]
+        elif which in (LIST_READ, LIST_REREAD):
+            master._where = ("plant at t = " if which == LIST_READ else "plant inputs at t = ", t, " s")
+            name = master.plant_reader.read_calls[failed >> 3].name
+        elif which == LIST_SET:
+            master._where = ("plant inputs at t = ", t, " s")
+            name = f"fmi2Set{SET_TYPES[failed >> 3]}"
+        else:
+            master._where = ("plant integration from t = ", t, " s")
+            name = "fmi2DoStep"
+        return FMICallException(function=name, status=failed & 7)
+
+
+def build(master: Master) -> CsLoop | None:
+    """The C loop for this run, or None (the Python loop runs)."""
+    module = cbuild.load("csloop")
+    if module is None:
+        return None
+    try:
+        return CsLoop(master, module)
+    except Unsupported:
+        return None
+
