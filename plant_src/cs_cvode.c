@@ -18,7 +18,8 @@
  * - CVODE integrates only the states that move: locked joints (q = qd = 0), an unused drive train and the
  *   energy accumulators are left out (18 of 43 states by default). The energy accumulators are CVODES
  *   quadratures: one evaluation of the powers per internal step, at the corrected state, outside the error
- *   test. The Newton system is solved without the position rows (linsys): an LU of 12 unknowns, not 18.
+ *   test; only those whose powers can be nonzero (plant_energies_in_use: 7 of 15 without the powered knee and
+ *   the socket; each quadrature is integrated on its own, so leaving the others out changes no value). The Newton system is solved without the position rows (linsys): an LU of 12 unknowns, not 18.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -54,6 +55,7 @@ typedef struct {
     void *mem;
     int n;                /* number of integrated states */
     int index[NX];        /* full-state index of each integrated state */
+    int ne, energy[NE];   /* the energy accumulators integrated (quadratures) and their indices */
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
     /* The Newton system (I - gamma J) d = b (see linsys): the position rows pos_row[i] (q of a joint) with
@@ -133,7 +135,7 @@ static int powers(realtype t, N_Vector y, N_Vector yqdot, void *user_data) {
     expand(w, N_VGetArrayPointer(y));
     w->st.evals++;
     if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return 1;
-    for (e = 0; e < NE; e++) p[e] = dx[X_E + e];
+    for (e = 0; e < w->ne; e++) p[e] = dx[X_E + w->energy[e]];
     return 0;
 }
 
@@ -375,7 +377,8 @@ static CvodeWork *work(FmuInstance *inst, const double *x) {
     w->y = N_VNew_Serial(n, w->ctx);
     w->abstol = N_VNew_Serial(n, w->ctx);
     w->tmp = N_VNew_Serial(n, w->ctx);
-    w->yq = N_VNew_Serial(NE, w->ctx);
+    w->ne = plant_energies_in_use(&inst->s.m.params, w->energy);
+    w->yq = N_VNew_Serial(w->ne, w->ctx);
     if (!w->y || !w->abstol || !w->tmp || !w->yq) goto fail;
     N_VConst(0.0, w->yq);
     w->mem = CVodeCreate(CV_BDF, w->ctx);
@@ -455,7 +458,7 @@ static int solution_at(CvodeWork *w, double t) {
     if (CVodeGetDky(w->mem, t, 0, w->tmp) != CV_SUCCESS) return -1;
     if (CVodeGetQuadDky(w->mem, t, 0, w->yq) != CV_SUCCESS) return -1;
     expand(w, N_VGetArrayPointer(w->tmp));
-    for (k = 0; k < NE; k++) w->full[X_E + k] = N_VGetArrayPointer(w->yq)[k];
+    for (k = 0; k < w->ne; k++) w->full[X_E + w->energy[k]] = N_VGetArrayPointer(w->yq)[k];
     return 0;
 }
 
@@ -474,7 +477,7 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
         N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
-    for (k = 0; k < NE; k++) N_VGetArrayPointer(w->yq)[k] = x[X_E + k];
+    for (k = 0; k < w->ne; k++) N_VGetArrayPointer(w->yq)[k] = x[X_E + w->energy[k]];
     if (CVodeQuadReInit(w->mem, w->yq) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeQuadReInit failed");
     w->st.restarts++;
     memset(w->st.base, 0, sizeof w->st.base);

@@ -237,6 +237,18 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
     return 0;
 }
 
+int plant_energies_in_use(const PlantParams *p, int index[NE]) {
+    int e, n = 0;
+    for (e = 0; e < NE; e++) {
+        int powered_only = e == E_MOTOR || e == E_ACT_WORK || e == E_ROTOR_POS || e == E_ROTOR_NEG ||
+                           e == E_ELEC_POS || e == E_ELEC_NEG || e == E_JOULE; /* knee_device's, set above */
+        if (powered_only && p->knee_device != KNEE_POWERED) continue;
+        if (e == E_SOCKET_DISS && !p->socket_enabled) continue;
+        index[n++] = e;
+    }
+    return n;
+}
+
 void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double z[NZ]) {
     int c;
     for (c = 0; c < NC; c++) z[Z_CONTACT + c] = o->pt[c][1];

@@ -126,6 +126,9 @@ void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState 
                                      double z[NZ]);
 /* Event indicators from the last right-hand side outputs. */
 void plant_event_indicators(const PlantParams *p, const PlantOutputs *o, double z[NZ]);
+/* The energy accumulators whose powers plant_rhs can make nonzero under these parameters, into index[] (their
+   count is returned); the others keep their values. */
+int plant_energies_in_use(const PlantParams *p, int index[NE]);
 
 /* Initial state for init.mode 0/1/2. Returns 0 on success, otherwise a message in msg. */
 int plant_initial_state(const PlantParams *p, const PlantInputs *u, int init_mode, double speed,
