@@ -2,16 +2,16 @@
 
 python bench/robustness.py [--runs 1.0] [--workers 2] [--set KEY=VALUE ...] [--holds] [--out FILE.json]
 
-The perturbation is the integrator's tolerance, spread log-evenly over four ranges (Model Exchange at relative
-tolerances 3e-6…3e-5, 3e-7…3e-6 and 1e-9…1e-7, Co-Simulation at ``cs.rel_tol`` 1e-7…1e-2; 100, 60, 60 and 60 runs
-by default):
+The perturbation is the integrator's tolerance, spread log-evenly over five ranges (Model Exchange at relative
+tolerances 3e-6…3e-5, 3e-7…3e-6 and 1e-9…1e-7, Co-Simulation at ``cs.rel_tol`` 1e-7…1e-2 and at ``cs.abs_tol``
+1e-3…1e-2 around the plant's 3e-3; 100, 60, 60, 60 and 40 runs by default):
 each run is a trajectory that differs from the others at the level of the integration error only, far below any
 physical disturbance. A gait with margin completes all of them. ``--set`` applies the same overrides to every run,
 e.g. ``--set controllers.knee.parameters.stance_exit_duration=0 --set controllers.knee.parameters.stance_flexion_gain=0``
 for the damping knee without its recovery rules. ``--holds`` also compares every completed run's per-hold stride
 means with the reference's (ME at ``REFERENCE_TOLERANCE``, same overrides), within ``bench.accuracy.BOUNDS`` as
 the accuracy section does: how often a run that completes still walks a hold measurably differently. Not part of
-``make bench`` (280 runs take a few minutes on two workers, longer with ``--holds``); the README quotes its result.
+``make bench`` (320 runs take a few minutes on two workers, longer with ``--holds``); the README quotes its result.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ RANGES: list[tuple[str, str, float, float, int]] = [
     ("me", "plant.relative_tolerance", 3e-7, 3e-6, 60),
     ("me", "plant.relative_tolerance", 1e-9, 1e-7, 60),
     ("cs", "plant.parameters.cs.rel_tol", 1e-7, 1e-2, 60),
+    ("cs", "plant.parameters.cs.abs_tol", 1e-3, 1e-2, 40),  # around the plant's 3e-3
 ]
 
 

@@ -40,18 +40,19 @@ def test_falls_are_counted_per_range(monkeypatch: pytest.MonkeyPatch) -> None:
     def fake_run(case: Any, folder: Any = None) -> dict[str, Any]:
         seen.append(list(case.sets))
         tolerance = float(case.sets[-1].split("=")[1])
-        fell = tolerance in (1e-9, 1e-2)  # the first of the third range, the last of the fourth
+        fell = tolerance in (1e-9, 1e-2)  # the first of the third range, the last of the fourth and the fifth
         return {"status": "fell" if fell else "completed", "end_time": 12.0 if fell else 45.0}
 
     monkeypatch.setattr(robustness, "_run", fake_run)
     monkeypatch.setattr(robustness, "ProcessPoolExecutor", InlineExecutor)
     result = robustness.robustness(runs_scale=0.05, sets=["controllers.knee.parameters.stance_exit_duration=0"])
-    assert [r["runs"] for r in result["ranges"]] == [5, 3, 3, 3]
-    assert [r["not_completed"] for r in result["ranges"]] == [0, 0, 1, 1]
-    assert result["not_completed"] == 2 and result["runs"] == 14
+    assert [r["runs"] for r in result["ranges"]] == [5, 3, 3, 3, 2]
+    assert [r["not_completed"] for r in result["ranges"]] == [0, 0, 1, 1, 1]
+    assert result["not_completed"] == 3 and result["runs"] == 16
     assert result["ranges"][2]["outcomes"] == [{"tolerance": 1e-9, "status": "fell", "end_time": 12.0}]
     assert all("controllers.knee.parameters.stance_exit_duration=0" in sets for sets in seen)
-    assert any(s.startswith("plant.parameters.cs.rel_tol=") for s in seen[-1])
+    assert any(s.startswith("plant.parameters.cs.rel_tol=") for s in seen[-3])
+    assert any(s.startswith("plant.parameters.cs.abs_tol=") for s in seen[-1])
 
 
 def test_holds_outside_the_bounds_are_listed_per_range(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -65,7 +66,7 @@ def test_holds_outside_the_bounds_are_listed_per_range(monkeypatch: pytest.Monke
     monkeypatch.setattr(robustness, "_run", fake_run)
     monkeypatch.setattr(robustness, "ProcessPoolExecutor", InlineExecutor)
     result = robustness.robustness(runs_scale=0.05, holds=True)
-    assert result["runs"] == 14  # the reference is not counted among the perturbed runs
-    assert [len(r["outside_bounds"]) for r in result["ranges"]] == [0, 1, 0, 0]
+    assert result["runs"] == 16  # the reference is not counted among the perturbed runs
+    assert [len(r["outside_bounds"]) for r in result["ranges"]] == [0, 1, 0, 0, 0]
     assert result["ranges"][1]["outside_bounds"][0]["tolerance"] == 3e-7
     assert "mean_speed_mps" in result["ranges"][1]["outside_bounds"][0]["outside_bounds"]
