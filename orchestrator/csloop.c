@@ -17,7 +17,8 @@ as (code, k, phase, rows, list, failed):
             setting inputs, -3 setting its inputs (failed = 8 * type + status, type 0 Real, 1 Integer,
             2 Boolean), -4 its doStep; c >= 0 controller c's calls; otherwise failed = 8 * call + status;
   DISCARD   the plant's doStep returned fmi2Discard (the step from t_k).
-Every address is of memory the caller keeps alive. The GIL stays held (an FMU's logger calls into Python).
+Every address is of memory the caller keeps alive. The loop runs without the GIL (an FMU's logger callback
+takes it, as every ctypes callback does).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -367,14 +368,81 @@ static void fill_row(Program *p, double t) {
         if (p->sensed_cell[i] >= 0) p->row[p->sensed_cell[i]] = p->chains[i].value;
 }
 
-static PyObject *result(long code, long k, long phase, long rows, long list, long failed) {
-    return Py_BuildValue("(llllll)", code, k, phase, rows, list, failed);
+/* Where run stopped and why (the tuple run returns). */
+typedef struct {
+    long code, k, phase, rows, list, failed;
+} Outcome;
+
+static Outcome stop(long code, long k, long phase, long rows, long list, long failed) {
+    Outcome o;
+    o.code = code;
+    o.k = k;
+    o.phase = phase;
+    o.rows = rows;
+    o.list = list;
+    o.failed = failed;
+    return o;
+}
+
+/* The loop itself: no Python (it runs without the GIL). */
+static Outcome run_loop(Program *p, long k, long phase, double *block, long rows, long capacity, double deadline) {
+    long failed, c, i;
+    if (p->timing) p->lap = monotonic();
+    for (;;) {
+        double t = p->t0 + (double)k * p->h;
+        if (phase == 0) {
+            failed = run_calls(p->reads, p->n_reads);
+            lap(p, T_PLANT_IO);
+            if (failed >= 0) return stop(FAILED, k, 0, rows, LIST_READ, failed);
+            if (p->fall_flag != NULL && *p->fall_flag && !p->fell) {
+                p->fell = 1;
+                return stop(FELL, k, 1, rows, 0, 0);
+            }
+        }
+        if (phase <= 1) {
+            long set;
+            if (k == p->n_steps) return stop(END, k, 1, rows, 0, 0);
+            for (i = 0; i < p->n_chains; i++) {
+                Chain *ch = p->chains + i;
+                double x = cell_value(&ch->source);
+                long s;
+                for (s = 0; s < ch->n_stages; s++) x = stage(ch->stages + s, x);
+                ch->value = x;
+            }
+            lap(p, T_SENSORS);
+            c = step_controllers(p, k, t, &failed);
+            lap(p, T_CONTROLLER_IO);
+            if (c >= 0) return stop(FAILED, k, 1, rows, c, failed);
+            set = set_inputs(p, t);
+            if (set < 0) return stop(FAILED, k, 1, rows, LIST_SET, -set - 1);
+            if (set > 0) {
+                failed = run_calls(p->reads, p->n_reads);
+                if (failed >= 0) return stop(FAILED, k, 1, rows, LIST_REREAD, failed);
+            }
+            lap(p, T_PLANT_IO);
+            fill_row(p, t);
+            memcpy(block + rows * p->width, p->row, sizeof(double) * (size_t)p->width);
+            rows++;
+            lap(p, T_RECORDING);
+            if (rows == capacity || monotonic() > deadline) return stop(BLOCK, k, 2, rows, 0, 0);
+        }
+        /* phase 2: the plant's doStep from t_k to t_k+1 */
+        p->step[0] = t;
+        p->step[1] = (p->t0 + (double)(k + 1) * p->h) - t;
+        failed = run_calls(p->step_call, 1);
+        lap(p, T_DO_STEP);
+        if (failed >= 0) return stop((failed & 7) == 2 ? DISCARD : FAILED, k, 2, rows, LIST_STEP, failed);
+        k++;
+        phase = 0;
+        if (p->progress && k % 20 == 0) return stop(PROGRESS, k, 0, rows, 0, 0);
+    }
 }
 
 static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     Program *p;
-    long k, phase, rows, capacity, failed, c, i;
+    long k, phase, rows, capacity;
     double *block, deadline;
+    Outcome o;
     (void)self;
     if (nargs != 7) {
         PyErr_SetString(PyExc_TypeError, "run(program, k, phase, block, rows, capacity, deadline)");
@@ -388,55 +456,12 @@ static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     capacity = PyLong_AsLong(args[5]);
     deadline = PyFloat_AsDouble(args[6]);
     if (PyErr_Occurred()) return NULL;
-    if (p->timing) p->lap = monotonic();
-    for (;;) {
-        double t = p->t0 + (double)k * p->h;
-        if (phase == 0) {
-            failed = run_calls(p->reads, p->n_reads);
-            lap(p, T_PLANT_IO);
-            if (failed >= 0) return result(FAILED, k, 0, rows, LIST_READ, failed);
-            if (p->fall_flag != NULL && *p->fall_flag && !p->fell) {
-                p->fell = 1;
-                return result(FELL, k, 1, rows, 0, 0);
-            }
-        }
-        if (phase <= 1) {
-            long set;
-            if (k == p->n_steps) return result(END, k, 1, rows, 0, 0);
-            for (i = 0; i < p->n_chains; i++) {
-                Chain *ch = p->chains + i;
-                double x = cell_value(&ch->source);
-                long s;
-                for (s = 0; s < ch->n_stages; s++) x = stage(ch->stages + s, x);
-                ch->value = x;
-            }
-            lap(p, T_SENSORS);
-            c = step_controllers(p, k, t, &failed);
-            lap(p, T_CONTROLLER_IO);
-            if (c >= 0) return result(FAILED, k, 1, rows, c, failed);
-            set = set_inputs(p, t);
-            if (set < 0) return result(FAILED, k, 1, rows, LIST_SET, -set - 1);
-            if (set > 0) {
-                failed = run_calls(p->reads, p->n_reads);
-                if (failed >= 0) return result(FAILED, k, 1, rows, LIST_REREAD, failed);
-            }
-            lap(p, T_PLANT_IO);
-            fill_row(p, t);
-            memcpy(block + rows * p->width, p->row, sizeof(double) * (size_t)p->width);
-            rows++;
-            lap(p, T_RECORDING);
-            if (rows == capacity || monotonic() > deadline) return result(BLOCK, k, 2, rows, 0, 0);
-        }
-        /* phase 2: the plant's doStep from t_k to t_k+1 */
-        p->step[0] = t;
-        p->step[1] = (p->t0 + (double)(k + 1) * p->h) - t;
-        failed = run_calls(p->step_call, 1);
-        lap(p, T_DO_STEP);
-        if (failed >= 0) return result((failed & 7) == 2 ? DISCARD : FAILED, k, 2, rows, LIST_STEP, failed);
-        k++;
-        phase = 0;
-        if (p->progress && k % 20 == 0) return result(PROGRESS, k, 0, rows, 0, 0);
-    }
+    /* without the GIL: the recorder's thread feeds its helper process meanwhile (an FMU's logger callback
+       takes the GIL itself, as every ctypes callback does) */
+    Py_BEGIN_ALLOW_THREADS
+    o = run_loop(p, k, phase, block, rows, capacity, deadline);
+    Py_END_ALLOW_THREADS
+    return Py_BuildValue("(llllll)", o.code, o.k, o.phase, o.rows, o.list, o.failed);
 }
 
 static PyMethodDef methods[] = {

@@ -166,6 +166,7 @@ def test_failing_controller(fail_status: int, built_fmus: Path, tmp_path: Path,
     fast, slow = _both(path, [], tmp_path, monkeypatch)
     _same(fast, slow, tmp_path)
     assert fast["status"] == "failed" and "controller 'ctrl'" in fast["reason"] and "t = 0.1" in fast["reason"]
+    assert "deliberate" in fast["reason"]  # the FMU's log message, through its logger callback from inside C
 
 
 def test_failing_plant(built_fmus: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
