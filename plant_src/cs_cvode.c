@@ -15,11 +15,14 @@
  *   way and is bit-identical. Events inside a step (contact onset, end stops, the human controller's, falls)
  *   restart it at the root; stick/slip is no event here (the right-hand side is continuous across it). A fall
  *   with stop_on_fall ends the step with fmi2Discard at the fall time.
- * - CVODE integrates only the states that move: locked joints (q = qd = 0), an unused drive train and the
- *   energy accumulators are left out (18 of 43 states by default). The energy accumulators are CVODES
- *   quadratures: one evaluation of the powers per internal step, at the corrected state, outside the error
- *   test; only those whose powers can be nonzero (plant_energies_in_use: 7 of 15 without the powered knee and
- *   the socket; each quadrature is integrated on its own, so leaving the others out changes no value). The Newton system is solved without the position rows (linsys): an LU of 12 unknowns, not 18.
+ * - CVODE integrates only the states that move: locked joints (q = qd = 0) and an unused drive train are left
+ *   out, and of the energy accumulators those whose powers cannot be nonzero (plant_energies_in_use: 7 of 15
+ *   without the powered knee and the socket); 25 of 43 states by default. The energy accumulators are
+ *   integrated with the others but outside the error test (weight 0: nothing depends on them; the weights of
+ *   the others are scaled so that the norms are those of the states alone) and outside the LU: the Newton
+ *   system (linsys) is solved without the position rows and the accumulators' rows (an LU of 12 unknowns, not
+ *   25); an accumulator's correction follows from the others'. So the powers cost no evaluation of their own
+ *   (as CVODES quadratures they cost one per step, a quarter of all evaluations).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -29,7 +32,6 @@
 #include <cvodes/cvodes_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sundials/sundials_dense.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
@@ -49,21 +51,23 @@ typedef struct {
 
 typedef struct {
     SUNContext ctx;
-    N_Vector y, abstol, tmp, yq;
+    N_Vector y, abstol, tmp;
     SUNMatrix A;
     SUNLinearSolver LS;
     void *mem;
     int n;                /* number of integrated states */
     int index[NX];        /* full-state index of each integrated state */
-    int ne, energy[NE];   /* the energy accumulators integrated (quadratures) and their indices */
+    int ne;               /* of which the last ne are energy accumulators (the others come first) */
+    double weight_scale;  /* sqrt(n / (n - ne)): the error weights of the states that are not accumulators */
+    double rel_tol;
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
     /* The Newton system (I - gamma J) d = b (see linsys): the position rows pos_row[i] (q of a joint) with
        their velocity columns vel_col[i], the other m unknowns keep[] (nq = 0: none eliminated), and the LU
        factors of the reduced matrix */
     int nq, m, pos_row[NJ], vel_col[NJ], keep[NX];
-    double gamma, lu[NX * NX], *lu_col[NX], rhs_red[NX];
-    sunindextype pivots[NX];
+    double gamma, lu[NX * NX], inverse_pivot[NX], rhs_red[NX]; /* lu: row-major, m x m */
+    int pivots[NX];
     long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
     unsigned long long signature; /* bit k: full state k is integrated */
     CvodeStats st;
@@ -127,15 +131,22 @@ static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
     return 0;
 }
 
-/* The energy accumulators' powers: CVODE's quadratures. */
-static int powers(realtype t, N_Vector y, N_Vector yqdot, void *user_data) {
-    CvodeWork *w = (CvodeWork *)user_data;
-    double dx[NX], *p = N_VGetArrayPointer(yqdot);
-    int e;
-    expand(w, N_VGetArrayPointer(y));
-    w->st.evals++;
-    if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return 1;
-    for (e = 0; e < w->ne; e++) p[e] = dx[X_E + w->energy[e]];
+/* The error weights (CVodeWFtolerances): those CVodeSVtolerances would set for every state but the energy
+   accumulators, scaled by weight_scale, and 0 for the accumulators. */
+static int weights(N_Vector y, N_Vector ewt, void *user_data) {
+    const CvodeWork *w = (const CvodeWork *)user_data;
+    const double *yv = N_VGetArrayPointer(y), *atol = N_VGetArrayPointer(w->abstol);
+    double *wv = N_VGetArrayPointer(ewt);
+    int k, controlled = w->n - w->ne;
+    for (k = 0; k < w->n; k++) {
+        double tol = w->rel_tol * fabs(yv[k]) + atol[k];
+        if (k >= controlled) {
+            wv[k] = 0.0;
+            continue;
+        }
+        if (!(tol > 0.0)) return -1;
+        wv[k] = w->weight_scale / tol;
+    }
     return 0;
 }
 
@@ -158,6 +169,10 @@ static int jacobian(CvodeWork *w, realtype t, N_Vector y, N_Vector fy, N_Vector 
     }
     for (col = 0; col < w->n; col++) {
         double *jc = m->cs_jac + col * w->n, keep = yv[col], inc;
+        if (col >= w->n - w->ne) { /* an energy accumulator: the right-hand side does not depend on it */
+            for (row = 0; row < w->n; row++) jc[row] = 0.0;
+            continue;
+        }
         inc = 1.4901161193847656e-08 * fmax(fabs(keep), fmu_state_nominal[w->index[col]]);
         yv[col] = keep + inc;
         inc = yv[col] - keep;
@@ -212,22 +227,20 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
             if (J[c * n + w->pos_row[i]] != (c == w->vel_col[i] ? 1.0 : 0.0)) w->nq = 0;
     if (w->nq == 0) memset(is_pos, 0, sizeof is_pos);
     w->m = 0;
-    for (i = 0; i < n; i++)
+    for (i = 0; i < n - w->ne; i++) /* the accumulators' rows: after the others (ls_solve) */
         if (!is_pos[i]) w->keep[w->m++] = i;
-    /* S, column by column (column-major, as SUNDlsMat_denseGETRF wants) */
+    /* S, row-major (lu_factor), column by column of J */
     {
-        int red[NX]; /* position of an unknown in the reduced system */
-        for (k = 0; k < w->m; k++) red[w->keep[k]] = k;
-        for (k = 0; k < w->m; k++) {
-            double *sc = w->lu + k * w->m;
+        int red[NX], m = w->m; /* red: position of an unknown in the reduced system */
+        for (k = 0; k < m; k++) red[w->keep[k]] = k;
+        for (k = 0; k < m; k++) {
             const double *jc = J + w->keep[k] * n;
-            w->lu_col[k] = sc;
-            for (r = 0; r < w->m; r++) sc[r] = (r == k ? 1.0 : 0.0) - gamma * jc[w->keep[r]];
+            for (r = 0; r < m; r++) w->lu[r * m + k] = (r == k ? 1.0 : 0.0) - gamma * jc[w->keep[r]];
         }
         for (i = 0; i < w->nq; i++) {
-            double *sc = w->lu + red[w->vel_col[i]] * w->m;
             const double *jc = J + w->pos_row[i] * n;
-            for (r = 0; r < w->m; r++) sc[r] -= gamma * gamma * jc[w->keep[r]];
+            int col = red[w->vel_col[i]];
+            for (r = 0; r < m; r++) w->lu[r * m + col] -= gamma * gamma * jc[w->keep[r]];
         }
     }
     w->gamma = gamma;
@@ -249,11 +262,68 @@ static int ls_initialize(SUNLinearSolver LS) {
     return SUNLS_SUCCESS;
 }
 
+/* LU with partial pivoting of the row-major m x m matrix a in place (L unit lower, U with the reciprocals of its
+   diagonal in inverse_pivot; row k swapped with pivots[k]); 0, or k + 1 for a zero pivot in column k. For the
+   reduced systems here (12 unknowns while walking) it takes a quarter of the time of SUNDlsMat_denseGETRF
+   and its solve a third of SUNDlsMat_denseGETRS's (column pointers, divisions), measured on the trial's
+   machine. */
+static int lu_factor(double *a, int m, int *pivots, double *inverse_pivot) {
+    int i, j, k;
+    for (k = 0; k < m; k++) {
+        int p = k;
+        double best = fabs(a[k * m + k]);
+        for (i = k + 1; i < m; i++)
+            if (fabs(a[i * m + k]) > best) {
+                best = fabs(a[i * m + k]);
+                p = i;
+            }
+        pivots[k] = p;
+        if (best == 0.0) return k + 1;
+        if (p != k)
+            for (j = 0; j < m; j++) {
+                double swap = a[k * m + j];
+                a[k * m + j] = a[p * m + j];
+                a[p * m + j] = swap;
+            }
+        inverse_pivot[k] = 1.0 / a[k * m + k];
+        for (i = k + 1; i < m; i++) {
+            double *row = a + i * m, l = row[k] * inverse_pivot[k];
+            const double *pivot_row = a + k * m;
+            row[k] = l;
+            for (j = k + 1; j < m; j++) row[j] -= l * pivot_row[j];
+        }
+    }
+    return 0;
+}
+
+/* Solves a x = b in place with lu_factor's factors. */
+static void lu_solve(const double *a, int m, const int *pivots, const double *inverse_pivot, double *b) {
+    int i, k;
+    for (k = 0; k < m; k++)
+        if (pivots[k] != k) {
+            double swap = b[k];
+            b[k] = b[pivots[k]];
+            b[pivots[k]] = swap;
+        }
+    for (i = 1; i < m; i++) {
+        const double *row = a + i * m;
+        double s = b[i];
+        for (k = 0; k < i; k++) s -= row[k] * b[k];
+        b[i] = s;
+    }
+    for (i = m - 1; i >= 0; i--) {
+        const double *row = a + i * m;
+        double s = b[i];
+        for (k = i + 1; k < m; k++) s -= row[k] * b[k];
+        b[i] = s * inverse_pivot[i];
+    }
+}
+
 /* LU of the matrix linsys formed (A is a placeholder: the matrix lives in the workspace). */
 static int ls_setup(SUNLinearSolver LS, SUNMatrix A) {
     CvodeWork *w = (CvodeWork *)LS->content;
     (void)A;
-    return SUNDlsMat_denseGETRF(w->lu_col, w->m, w->m, w->pivots) == 0 ? SUNLS_SUCCESS : SUNLS_LUFACT_FAIL;
+    return lu_factor(w->lu, w->m, w->pivots, w->inverse_pivot) == 0 ? SUNLS_SUCCESS : SUNLS_LUFACT_FAIL;
 }
 
 static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
@@ -269,9 +339,16 @@ static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, rea
         double g = w->gamma * bv[w->pos_row[i]];
         for (r = 0; r < w->m; r++) z[r] += g * jc[w->keep[r]];
     }
-    SUNDlsMat_denseGETRS(w->lu_col, w->m, w->pivots, z);
+    lu_solve(w->lu, w->m, w->pivots, w->inverse_pivot, z);
     for (r = 0; r < w->m; r++) xv[w->keep[r]] = z[r];
     for (i = 0; i < w->nq; i++) xv[w->pos_row[i]] = bv[w->pos_row[i]] + w->gamma * xv[w->vel_col[i]];
+    /* an accumulator's row of (I - gamma J) d = b: d_e = b_e + gamma J_e d (J's accumulator columns are 0) */
+    for (i = n - w->ne; i < n; i++) {
+        double s = 0.0;
+        int c;
+        for (c = 0; c < n - w->ne; c++) s += J[c * n + i] * xv[c];
+        xv[i] = bv[i] + w->gamma * s;
+    }
     return SUNLS_SUCCESS;
 }
 
@@ -306,7 +383,6 @@ static void release(CvodeWork *w) {
     if (w->y) N_VDestroy(w->y);
     if (w->abstol) N_VDestroy(w->abstol);
     if (w->tmp) N_VDestroy(w->tmp);
-    if (w->yq) N_VDestroy(w->yq);
     if (w->ctx) SUNContext_Free(&w->ctx);
     memset(w, 0, sizeof *w);
 }
@@ -326,7 +402,8 @@ void plant_cs_free(FmuInstance *inst) {
 
 /* The integrated states: the joints that are not locked, the foot points' deformations, the fall points'
    deformations only while they can matter (point below FALL_POINT_BAND or deformation not yet relaxed to
-   exactly zero: out of contact a zero deformation stays zero), and the drive train of the powered knee. */
+   exactly zero: out of contact a zero deformation stays zero), the drive train of the powered knee, the human
+   controller's filters, and last the energy accumulators in use. */
 #define FALL_POINT_BAND 0.05
 typedef char check_signature_bits[(NX <= 64) ? 1 : -1];
 static int select_states(const PlantParams *p, const double *x, const PlantOutputs *o, int index[NX]) {
@@ -349,6 +426,10 @@ static int select_states(const PlantParams *p, const double *x, const PlantOutpu
     }
     if (p->human_enabled)
         for (c = 0; c < NXH; c++) index[n++] = X_H + c;
+    { /* the energy accumulators last (CvodeWork.ne) */
+        int energy[NE], ne = plant_energies_in_use(p, energy), e;
+        for (e = 0; e < ne; e++) index[n++] = X_E + energy[e];
+    }
     return n;
 }
 
@@ -377,10 +458,12 @@ static CvodeWork *work(FmuInstance *inst, const double *x) {
     w->y = N_VNew_Serial(n, w->ctx);
     w->abstol = N_VNew_Serial(n, w->ctx);
     w->tmp = N_VNew_Serial(n, w->ctx);
-    w->ne = plant_energies_in_use(&inst->s.m.params, w->energy);
-    w->yq = N_VNew_Serial(w->ne, w->ctx);
-    if (!w->y || !w->abstol || !w->tmp || !w->yq) goto fail;
-    N_VConst(0.0, w->yq);
+    {
+        int energy[NE];
+        w->ne = plant_energies_in_use(&inst->s.m.params, energy);
+    }
+    w->weight_scale = sqrt((double)n / (double)(n - w->ne));
+    if (!w->y || !w->abstol || !w->tmp) goto fail;
     w->mem = CVodeCreate(CV_BDF, w->ctx);
     if (!w->mem) goto fail;
     w->A = SUNDenseMatrix(1, 1, w->ctx); /* a placeholder: linsys keeps the matrix in the workspace */
@@ -388,8 +471,7 @@ static CvodeWork *work(FmuInstance *inst, const double *x) {
     w->LS = reduced_solver(w);
     if (!w->LS) goto fail;
     if (CVodeInit(w->mem, rhs, 0.0, w->y) != CV_SUCCESS) goto fail;
-    if (CVodeQuadInit(w->mem, powers, w->yq) != CV_SUCCESS) goto fail;
-    CVodeSetQuadErrCon(w->mem, SUNFALSE);
+    if (CVodeWFtolerances(w->mem, weights) != CV_SUCCESS) goto fail;
     if (CVodeSetLinearSolver(w->mem, w->LS, w->A) != CV_SUCCESS) goto fail;
     if (CVodeSetLinSysFn(w->mem, linsys) != CV_SUCCESS) goto fail;
     if (CVodeRootInit(w->mem, N_ROOTS, roots) != CV_SUCCESS) goto fail;
@@ -452,13 +534,10 @@ static double next_stop(const FmuInstance *inst, double t) {
     return next < HUGE_VAL && next > t + TIME_EVENT_MARGIN * fmax(1.0, fabs(t)) ? next : HUGE_VAL;
 }
 
-/* CVODE's solution and the energies at time t (inside its last step) into w->full. */
+/* CVODE's solution at time t (inside its last step) into w->full. */
 static int solution_at(CvodeWork *w, double t) {
-    int k;
     if (CVodeGetDky(w->mem, t, 0, w->tmp) != CV_SUCCESS) return -1;
-    if (CVodeGetQuadDky(w->mem, t, 0, w->yq) != CV_SUCCESS) return -1;
     expand(w, N_VGetArrayPointer(w->tmp));
-    for (k = 0; k < w->ne; k++) w->full[X_E + w->energy[k]] = N_VGetArrayPointer(w->yq)[k];
     return 0;
 }
 
@@ -476,13 +555,11 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
         N_VGetArrayPointer(w->y)[k] = x[w->index[k]];
         N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
+    w->rel_tol = r[VR_cs_rel_tol];
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
-    for (k = 0; k < w->ne; k++) N_VGetArrayPointer(w->yq)[k] = x[X_E + w->energy[k]];
-    if (CVodeQuadReInit(w->mem, w->yq) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeQuadReInit failed");
     w->st.restarts++;
     memset(w->st.base, 0, sizeof w->st.base);
     w->conv_fails_seen = 0;
-    CVodeSVtolerances(w->mem, r[VR_cs_rel_tol], w->abstol);
     CVodeSetMaxNumSteps(w->mem, 100000);
     CVodeSetInitStep(w->mem, first_step);
     /* the step size grows fast after each restart: refactor the Newton matrix only when gamma changed by more
