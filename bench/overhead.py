@@ -3,8 +3,8 @@
     python -m bench.overhead [--runs N] [--csv inline|process|auto] [--set KEY=VALUE ...]
 
 Runs ``scenarios/walk_40s_damping.yaml`` with the plant as Co-Simulation (report off) N times in this process,
-timing ``CsPlant.advance`` (the plant's doStep; the timer itself adds some 0.2 us a step to the master's
-side). Prints one line per run and the medians: wall time, doStep, the rest, the rest per step, the
+timing the plant's doStep: inside the master's C loop by its own timing (``orchestrator.csloop``, some 0.5 us a
+step more), or around ``CsPlant.advance`` when the Python loop runs (the timer adds some 0.2 us a step). Prints one line per run and the medians: wall time, doStep, the rest, the rest per step, the
 real-time factor. Not part of ``make bench``; for before/after comparisons, interleave runs of the two trees.
 """
 
@@ -23,11 +23,20 @@ SCENARIO = ROOT / "scenarios" / "walk_40s_damping.yaml"
 
 
 def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
-    from orchestrator import plant
+    from orchestrator import csloop, plant
     from orchestrator.runner import run_scenario
 
     spent = [0.0]
     original = plant.CsPlant.advance
+    build = csloop.build
+    loops: list[csloop.CsLoop] = []
+
+    def timed_build(master: Any) -> csloop.CsLoop | None:
+        loop = build(master)
+        if loop is not None:
+            loop.timing = True
+            loops.append(loop)
+        return loop
 
     def advance(self: plant.CsPlant, t_next: float, on_event: Any = None) -> Any:
         started = time.perf_counter()
@@ -37,18 +46,22 @@ def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
             spent[0] += time.perf_counter() - started
 
     plant.CsPlant.advance = advance  # type: ignore[method-assign]
+    csloop.build = timed_build  # type: ignore[assignment]
     out = []
     try:
         for _ in range(runs):
             spent[0] = 0.0
+            loops.clear()
             with tempfile.TemporaryDirectory(prefix="bench_overhead_") as tmp:
                 summary = run_scenario(SCENARIO, Path(tmp) / "run", ["plant.interface=co_simulation", "report=false",
                                                                      *sets], progress=False)
             wall = summary["wall_time"]
+            spent[0] += sum(loop.seconds["plant_cs_doStep"] for loop in loops)
             out.append({"wall": wall, "do_step": spent[0], "rest": wall - spent[0], "steps": summary["steps"],
                         "simulated": summary["end_time"] - summary["start_time"], "status": summary["status"]})
     finally:
         plant.CsPlant.advance = original  # type: ignore[method-assign]
+        csloop.build = build  # type: ignore[assignment]
     return out
 
 

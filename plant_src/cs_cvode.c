@@ -1,6 +1,6 @@
 /*
  * Co-Simulation: doStep integrates the plant with SUNDIALS CVODES 6.x (BDF, dense Newton, root finding on the
- * event indicators, quadratures) inside the FMU.
+ * event indicators) inside the FMU.
  *
  * - Communication points: CVODE keeps its history across them and steps past them (its maximum step is the
  *   communication step); the states there are its dense output. It stops only at roots and at the human
@@ -22,7 +22,7 @@
  *   the others are scaled so that the norms are those of the states alone) and outside the LU: the Newton
  *   system (linsys) is solved without the position rows and the accumulators' rows (an LU of 12 unknowns, not
  *   25); an accumulator's correction follows from the others'. So the powers cost no evaluation of their own
- *   (as CVODES quadratures they cost one per step, a quarter of all evaluations).
+ *   (as CVODES quadratures they cost one per step, 26 % of the evaluations in the 40 s trial).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -711,7 +711,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     collect_stats(w);
     if (inst->logging_on) {
         /* the counts of this doStep; plant evaluations: CVODE's right-hand sides, the Jacobian's columns,
-           the energy quadrature, events and the outputs at the end (not the human update at the start, which
+           events and the outputs at the end (not the human update at the start, which
            uses those of the last doStep when it went on from there) */
         const long *n = w->st.n;
         fmu_log(inst, fmi2OK, "logAll",
