@@ -4,7 +4,7 @@ python bench/robustness.py [--runs 1.0] [--workers 2] [--set KEY=VALUE ...] [--h
 
 The perturbation is the integrator's tolerance, spread log-evenly over five ranges (Model Exchange at relative
 tolerances 3e-6…3e-5, 3e-7…3e-6 and 1e-9…1e-7, Co-Simulation at ``cs.rel_tol`` 1e-7…1e-2 and at ``cs.abs_tol``
-1e-3…1e-2 around the plant's 3e-3; 100, 60, 60, 60 and 40 runs by default):
+3e-4…3e-3 around the plant's 1e-3; 100, 60, 60, 60 and 40 runs by default):
 each run is a trajectory that differs from the others at the level of the integration error only, far below any
 physical disturbance. A gait with margin completes all of them. ``--set`` applies the same overrides to every run,
 e.g. ``--set controllers.knee.parameters.stance_exit_duration=0 --set controllers.knee.parameters.stance_flexion_gain=0``
@@ -36,7 +36,7 @@ RANGES: list[tuple[str, str, float, float, int]] = [
     ("me", "plant.relative_tolerance", 3e-7, 3e-6, 60),
     ("me", "plant.relative_tolerance", 1e-9, 1e-7, 60),
     ("cs", "plant.parameters.cs.rel_tol", 1e-7, 1e-2, 60),
-    ("cs", "plant.parameters.cs.abs_tol", 1e-3, 1e-2, 40),  # around the plant's 3e-3
+    ("cs", "plant.parameters.cs.abs_tol", 3e-4, 3e-3, 40),  # around the plant's 1e-3
 ]
 
 

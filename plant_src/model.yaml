@@ -169,7 +169,7 @@ variables:
   - {name: fall.hip_height, type: Real, causality: parameter, variability: fixed, start: 0.6, unit: m, description: 'a hip lower than this is a fall too: a collapse onto the flexed knee that no fall point touches the ground for (standing hip height about 0.91 m)'}
   - {name: stop_on_fall, type: Boolean, causality: parameter, variability: fixed, start: true, description: ask the host to terminate when a fall point touches the ground}
   - {name: cs.rel_tol, type: Real, causality: parameter, variability: fixed, start: 0.001, description: 'Co-Simulation: CVODE relative tolerance (the reduced-order paper used 1e-2 with ode23s)', unit: '1', min: 1.0e-14, max: 1}
-  - {name: cs.abs_tol, type: Real, causality: parameter, variability: fixed, start: 0.003, description: 'Co-Simulation: CVODE absolute tolerance, scaled by each state''s nominal (angles 1 rad, deformations 0.01 m)', unit: '1', min: 1.0e-16, max: 1}
+  - {name: cs.abs_tol, type: Real, causality: parameter, variability: fixed, start: 0.001, description: 'Co-Simulation: CVODE absolute tolerance, scaled by each state''s nominal (angles 1 rad, deformations 0.01 m)', unit: '1', min: 1.0e-16, max: 1}
   - {name: cs.max_step, type: Real, causality: parameter, variability: fixed, start: 0, description: 'Co-Simulation: CVODE maximum step (0: none)', unit: s, min: 0}
   - {name: knee_damping_cmd, type: Real, causality: input, start: 0, description: 'damper knee: commanded quadratic damping c (T_D = -c qd5 |qd5|); negative values act as 0', unit: N.m.s2/rad2}
   - {name: knee_current_cmd, type: Real, causality: input, start: 0, description: 'powered knee: commanded motor current, positive = flexion torque', unit: A}

@@ -40,15 +40,15 @@ def test_falls_are_counted_per_range(monkeypatch: pytest.MonkeyPatch) -> None:
     def fake_run(case: Any, folder: Any = None) -> dict[str, Any]:
         seen.append(list(case.sets))
         tolerance = float(case.sets[-1].split("=")[1])
-        fell = tolerance in (1e-9, 1e-2)  # the first of the third range, the last of the fourth and the fifth
+        fell = tolerance in (1e-9, 1e-2)  # the first of the third range, the last of the fourth
         return {"status": "fell" if fell else "completed", "end_time": 12.0 if fell else 45.0}
 
     monkeypatch.setattr(robustness, "_run", fake_run)
     monkeypatch.setattr(robustness, "ProcessPoolExecutor", InlineExecutor)
     result = robustness.robustness(runs_scale=0.05, sets=["controllers.knee.parameters.stance_exit_duration=0"])
     assert [r["runs"] for r in result["ranges"]] == [5, 3, 3, 3, 2]
-    assert [r["not_completed"] for r in result["ranges"]] == [0, 0, 1, 1, 1]
-    assert result["not_completed"] == 3 and result["runs"] == 16
+    assert [r["not_completed"] for r in result["ranges"]] == [0, 0, 1, 1, 0]
+    assert result["not_completed"] == 2 and result["runs"] == 16
     assert result["ranges"][2]["outcomes"] == [{"tolerance": 1e-9, "status": "fell", "end_time": 12.0}]
     assert all("controllers.knee.parameters.stance_exit_duration=0" in sets for sets in seen)
     assert any(s.startswith("plant.parameters.cs.rel_tol=") for s in seen[-3])
