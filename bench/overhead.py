@@ -4,8 +4,8 @@
 
 Runs ``scenarios/walk_40s_damping.yaml`` with the plant as Co-Simulation (report off) N times in this process,
 timing the plant's doStep: inside the master's C loop by its own timing (``orchestrator.csloop``, some 0.5 us a
-step more), or around ``CsPlant.advance`` when the Python loop runs (the timer adds some 0.2 us a step). Prints one line per run and the medians: wall time, doStep, the rest, the rest per step, the
-real-time factor. Not part of ``make bench``; for before/after comparisons, interleave runs of the two trees.
+step more), or around ``CsPlant.advance`` when the Python loop runs (the timer adds some 0.2 us a step). Prints
+one line per run and the medians: wall time, doStep, the rest, the rest per step, the real-time factor. Not part of ``make bench``; for before/after comparisons, interleave runs of the two trees.
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ Modules, one job each:
   intent     human-intent schedules (walk, speed_cmd)
   plant      the plant as Model Exchange (CVODE + events) or Co-Simulation
   master     the co-simulation loop
+  csloop     the same loop in C for a Co-Simulation plant (csloop.c)
   rows       the row plan: where each recorded column comes from; the row of a communication point
   fmi        direct FMI calls on buffers built once (readers, writers, input setters)
   batch      several FMI calls or row cells in one call into C (fmicalls.c), or in Python

@@ -1,12 +1,13 @@
 """The master's C helpers: small CPython extension modules compiled on first use into a private cache.
 
 A helper is one C file next to this module (``orchestrator/<name>.c``) that defines the extension module
-``<name>``. It is compiled once with the C compiler (``cc``, or ``$CC``) against this Python's headers into the
-first usable cache folder (``ORCHESTRATOR_CACHE``, then ``~/.cache/orchestrator``, then the temporary folder),
-under a file name that carries a hash of the source, the Python version and the platform, and imported from
-there. A call into such a module costs some 0.05 us, a ctypes call some 0.4 us. Without a compiler, Python's
-headers or a private cache folder, or with ``ORCHESTRATOR_NATIVE=0``, ``load`` returns None and the caller
-uses its Python code instead (same results, slower).
+``<name>``; it may include headers of this folder (``#include "x.h"``). It is compiled once with the C compiler
+(``cc``, or ``$CC``) against this Python's headers into the first usable cache folder (``ORCHESTRATOR_CACHE``,
+then ``~/.cache/orchestrator``, then the temporary folder), under a file name that carries a hash of the source
+and its headers, the Python version and the platform, and imported from there. A call into such a module costs
+some 0.05 us, a ctypes call some 0.4 us. Without a compiler, Python's headers or a private cache folder, or with
+``ORCHESTRATOR_NATIVE=0``, ``load`` returns None and the caller uses its Python code instead (same results,
+slower).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import importlib.machinery
 import importlib.util
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -25,6 +27,7 @@ from pathlib import Path
 from types import ModuleType
 
 HERE = Path(__file__).resolve().parent
+LOCAL_INCLUDE = re.compile(r'^#include "([^"/]+\.h)"', re.MULTILINE)  # headers next to the sources (in the hash)
 _cache: dict[str, ModuleType | None] = {}
 
 
@@ -58,7 +61,8 @@ def _compile(source: str, target: Path) -> bool:
         path = Path(tmp) / "helper.c"
         path.write_text(source)
         built = Path(tmp) / target.name
-        done = subprocess.run([compiler, "-O2", "-shared", "-fPIC", f"-I{include}", "-o", str(built), str(path)],
+        done = subprocess.run([compiler, "-O2", "-shared", "-fPIC", f"-I{include}", f"-I{HERE}", "-o", str(built),
+                               str(path)],
                               capture_output=True, text=True)
         if done.returncode != 0 or not built.is_file():
             return False
@@ -84,10 +88,11 @@ def load(name: str) -> ModuleType | None:
         return None
     try:
         source = (HERE / f"{name}.c").read_text()
+        headers = "".join((HERE / header).read_text() for header in LOCAL_INCLUDE.findall(source))
     except OSError:
         return None
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    key = hashlib.sha256(f"{source}{sys.version}{platform.machine()}{sys.platform}".encode()).hexdigest()[:16]
+    key = hashlib.sha256(f"{source}{headers}{sys.version}{platform.machine()}{sys.platform}".encode()).hexdigest()[:16]
     for folder in cache_dirs():
         target = folder / f"{name}_{key}{suffix}"
         try:

@@ -24,11 +24,11 @@ takes it, as every ctypes callback does).
 #include <Python.h>
 #include <math.h>
 #include <time.h> /* clock_gettime: Python.h defines _POSIX_C_SOURCE */
+
+#include "fmicalls.h"
 #include <stddef.h>
 #include <string.h>
 
-typedef int (*vector_fn)(void *, const void *, size_t, void *);
-typedef int (*step_fn)(void *, double, double, int);
 
 enum { END, FELL, BLOCK, PROGRESS, FAILED, DISCARD };
 enum { LIST_READ = -1, LIST_REREAD = -2, LIST_SET = -3, LIST_STEP = -4 };
@@ -36,15 +36,6 @@ enum { LIST_READ = -1, LIST_REREAD = -2, LIST_SET = -3, LIST_STEP = -4 };
 enum { T_PLANT_IO, T_SENSORS, T_CONTROLLER_STEPS, T_CONTROLLER_IO, T_RECORDING, T_DO_STEP, N_TIMES };
 enum { SAMPLE_HOLD = 1, QUANTIZE, NOISE, AFFINE, SATURATE, DELAY, FILTER };
 
-/* As in fmicalls.c (batch.CallList's table). */
-typedef struct {
-    long kind; /* 0: a vector get/set, 1: fmi2DoStep */
-    void *function;
-    void *component;
-    const void *refs; /* value references; fmi2DoStep: double[2] {t, h} */
-    size_t n;
-    void *values;
-} Call;
 
 /* A value in a float64 or an int32 buffer. */
 typedef struct {
@@ -125,13 +116,6 @@ typedef struct {
     double since;
 } Schedule;
 
-typedef struct {
-    long kind; /* as fmicalls.c's Gather */
-    const void *source;
-    const long *from;
-    const long *to;
-    long n;
-} Gather;
 
 typedef struct {
     double t0, h;
@@ -183,22 +167,6 @@ static void lap(Program *p, int slot) {
     }
 }
 
-static long run_calls(const Call *calls, long count) {
-    long i;
-    for (i = 0; i < count; i++) {
-        const Call *c = calls + i;
-        int s;
-        if (c->kind == 1) {
-            const double *th = (const double *)c->refs;
-            s = ((step_fn)c->function)(c->component, th[0], th[1], 1);
-        } else {
-            if (c->n == 0) continue;
-            s = ((vector_fn)c->function)(c->component, c->refs, c->n, c->values);
-        }
-        if (s > 1) return 8 * i + (s & 7);
-    }
-    return -1;
-}
 
 static double cell_value(const Cell *c) {
     return c->is_int ? (double)((const int *)c->buffer)[c->index] : ((const double *)c->buffer)[c->index];
@@ -352,18 +320,9 @@ static long set_inputs(Program *p, double t) {
 }
 
 static void fill_row(Program *p, double t) {
-    long g, i;
+    long i;
     p->row[0] = t;
-    for (g = 0; g < p->n_gathers; g++) {
-        const Gather *q = p->gathers + g;
-        if (q->kind == 0) {
-            const double *source = (const double *)q->source;
-            for (i = 0; i < q->n; i++) p->row[q->to[i]] = source[q->from[i]];
-        } else {
-            const int *source = (const int *)q->source;
-            for (i = 0; i < q->n; i++) p->row[q->to[i]] = (double)source[q->from[i]];
-        }
-    }
+    run_gather(p->gathers, p->n_gathers, p->row);
     for (i = 0; i < p->n_chains; i++)
         if (p->sensed_cell[i] >= 0) p->row[p->sensed_cell[i]] = p->chains[i].value;
 }
