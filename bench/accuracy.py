@@ -56,9 +56,7 @@ OPEN_LOOP_BOUNDS: dict[str, dict[str, float]] = {
 LADDER: list[tuple[str, str]] = [
     ("me", ""), ("cs", ""),
     *(("me", f"plant.relative_tolerance={t:g}") for t in (1e-6, 1e-7, 1e-8, 1e-9)),
-    # CS: 3x the plant's cs.rel_tol (1e-3) and tighter; at 1e-2 the swing knee peak leaves its bound in some
-    # runs (README, Performance), as bench/robustness.py's CS range shows
-    *(("cs", f"plant.parameters.cs.rel_tol={t:g}") for t in (3e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)),
+    *(("cs", f"plant.parameters.cs.rel_tol={t:g}") for t in (1e-2, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)),
 ]
 
 
