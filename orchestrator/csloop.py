@@ -188,6 +188,8 @@ class CsLoop:
                 raise Unsupported("a filter that has samples already, or is not normalized")
             initial = stage.sps.lfilter_zi(b, a) if len(a) > 1 else np.zeros(0)
             size = max(len(a), len(b))  # lfilter pads the shorter with zeros
+            if len(initial) != size - 1:
+                raise Unsupported("a filter without an initial state for each delay")
             b, a = np.pad(b, (0, size - len(b))), np.pad(a, (0, size - len(a)))
             target.size = len(a) - 1
             target.data = self._array([0.0] * target.size)
