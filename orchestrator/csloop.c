@@ -23,19 +23,17 @@ takes it, as every ctypes callback does).
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stddef.h>
+#include <string.h>
 #include <time.h> /* clock_gettime: Python.h defines _POSIX_C_SOURCE */
 
 #include "fmicalls.h"
-#include <stddef.h>
-#include <string.h>
-
 
 enum { END, FELL, BLOCK, PROGRESS, FAILED, DISCARD };
 enum { LIST_READ = -1, LIST_REREAD = -2, LIST_SET = -3, LIST_STEP = -4 };
 /* what the time of a step goes to, when the program asks for the timing (the benchmarks' cost breakdown) */
 enum { T_PLANT_IO, T_SENSORS, T_CONTROLLER_STEPS, T_CONTROLLER_IO, T_RECORDING, T_DO_STEP, N_TIMES };
 enum { SAMPLE_HOLD = 1, QUANTIZE, NOISE, AFFINE, SATURATE, DELAY, FILTER };
-
 
 /* A value in a float64 or an int32 buffer. */
 typedef struct {
@@ -107,15 +105,15 @@ typedef struct {
 } Input;
 
 /* An intent schedule (orchestrator.intent.Schedule): events start, end, value; before[i] the value before
-   event i; final after the last. */
+   event i; final after the last; eps its time tolerance (intent.EPS). */
 typedef struct {
     const double *start, *end, *value, *before;
     long n;
     double final;
     long cursor;
     double since;
+    double eps;
 } Schedule;
-
 
 typedef struct {
     double t0, h;
@@ -166,7 +164,6 @@ static void lap(Program *p, int slot) {
         p->lap = now;
     }
 }
-
 
 static double cell_value(const Cell *c) {
     return c->is_int ? (double)((const int *)c->buffer)[c->index] : ((const double *)c->buffer)[c->index];
@@ -224,11 +221,11 @@ static double schedule_value(Schedule *s, double t) {
     long i = t >= s->since ? s->cursor : 0;
     s->since = t;
     while (i < s->n) {
-        if (t + 1e-9 < s->start[i]) {
+        if (t + s->eps < s->start[i]) {
             s->cursor = i;
             return s->before[i];
         }
-        if (s->end[i] > s->start[i] && t < s->end[i] - 1e-9) {
+        if (s->end[i] > s->start[i] && t < s->end[i] - s->eps) {
             double v = s->before[i], fraction = (t - s->start[i]) / (s->end[i] - s->start[i]);
             s->cursor = i;
             return v + fraction * (s->value[i] - v);

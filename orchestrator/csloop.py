@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrator import batch, cbuild
+from orchestrator import batch, cbuild, intent
 from orchestrator.fmi import _GET_SET, kind_of
 from orchestrator.sensors import Affine, Delay, Filter, Noise, Quantize, Saturate, SampleHold
 
@@ -72,7 +72,7 @@ class Input(Structure):
 
 class Schedule(Structure):
     _fields_ = [("start", c_void_p), ("end", c_void_p), ("value", c_void_p), ("before", c_void_p), ("n", c_long),
-                ("final", c_double), ("cursor", c_long), ("since", c_double)]
+                ("final", c_double), ("cursor", c_long), ("since", c_double), ("eps", c_double)]
 
 
 class Program(Structure):
@@ -246,7 +246,7 @@ class CsLoop:
             self._schedule_table[s] = Schedule(
                 self._array([e.start for e in events]), self._array([e.end for e in events]),
                 self._array([_number(e.value) for e in events]), self._array([_number(v) for v in schedule._before]),
-                len(events), _number(schedule._final), schedule._cursor, schedule._since)
+                len(events), _number(schedule._final), schedule._cursor, schedule._since, intent.EPS)
         p.schedules, p.n_schedules = addressof(self._schedule_table), len(schedules)
         self._input_table = (Input * max(len(names), 1))()
         for i, name in enumerate(names):
