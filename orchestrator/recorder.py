@@ -12,8 +12,8 @@ run's process. With ``writer="process"`` a small helper process formats (with th
 ``repr``) and writes the blocks while the run goes on, on another core; the parent keeps every row, waits for
 the helper at ``close`` and, should the helper have failed, writes the file itself. That pays only when a
 core is free: ``writer="auto"`` (the default) takes the helper when the machine has at least two cores and
-its load average leaves one idle, else formats in-process (several runs in parallel are better off that
-way). ``writer="csv"`` is the reference path: ``csv.writer`` row by row, flushed after every row.
+its load average is below cores − 0.5 (one core about idle: a run of ours that just ended still counts about 1
+in the last minute's average), else formats in-process (several runs in parallel are better off that way). ``writer="csv"`` is the reference path: ``csv.writer`` row by row, flushed after every row.
 ``ORCHESTRATOR_CSV=auto|process|inline|csv`` sets the default. The file is the same either way.
 """
 
@@ -73,13 +73,15 @@ with open(path, "ab") as out:
 
 
 def _idle_core() -> bool:
-    """At least two cores, and the load average (of the last minute) leaves one of them idle."""
+    """At least two cores, and the load average (of the last minute) below cores - 0.5: one about idle. (At
+    cores - 1, back-to-back runs on two cores formatted in-process by the load of the run before: the CS trial
+    took 0.434 s against 0.387 s with the helper, medians of 6 alternating.)"""
     cores = os.cpu_count() or 1
     try:
         load = os.getloadavg()[0]
     except (AttributeError, OSError):
         return False
-    return cores >= 2 and load <= cores - 1.0
+    return cores >= 2 and load < cores - 0.5
 
 
 def _legacy_cell(v: Any) -> Any:
