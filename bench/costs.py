@@ -123,26 +123,14 @@ def cs_solver_counts(case: Case) -> dict[str, float]:
 
 
 def breakdown(case: Case) -> dict[str, Any]:
+    from orchestrator import csloop
     from orchestrator import master as m
     from orchestrator import plant as p
     from orchestrator import recorder as r
     from orchestrator.runner import cleanup
 
-    from orchestrator import csloop
-
     plan = _prepare(case)
-    loops: list[csloop.CsLoop] = []
-    build = csloop.build
-
-    def timed_build(master: m.Master) -> csloop.CsLoop | None:
-        loop = build(master)
-        if loop is not None:
-            loop.timing = True
-            loops.append(loop)
-        return loop
-
-    csloop.build = timed_build  # type: ignore[assignment]
-    with tempfile.TemporaryDirectory(prefix="bench_prof_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="bench_prof_") as tmp, csloop.timed() as loops:
         recorder = r.Recorder(Path(tmp) / "result.csv", plan.record)
 
         class TimedMaster(m.Master):
@@ -159,7 +147,6 @@ def breakdown(case: Case) -> dict[str, Any]:
             result = master.run()
             profiler.disable()
         finally:
-            csloop.build = build  # type: ignore[assignment]
             cleanup(plan)
     raw: dict[Key, Any] = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     solver_class = type(master.plant.solver) if isinstance(master.plant, p.MePlant) else None

@@ -28,15 +28,6 @@ def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
 
     spent = [0.0]
     original = plant.CsPlant.advance
-    build = csloop.build
-    loops: list[csloop.CsLoop] = []
-
-    def timed_build(master: Any) -> csloop.CsLoop | None:
-        loop = build(master)
-        if loop is not None:
-            loop.timing = True
-            loops.append(loop)
-        return loop
 
     def advance(self: plant.CsPlant, t_next: float, on_event: Any = None) -> Any:
         started = time.perf_counter()
@@ -46,13 +37,11 @@ def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
             spent[0] += time.perf_counter() - started
 
     plant.CsPlant.advance = advance  # type: ignore[method-assign]
-    csloop.build = timed_build  # type: ignore[assignment]
     out = []
     try:
         for _ in range(runs):
             spent[0] = 0.0
-            loops.clear()
-            with tempfile.TemporaryDirectory(prefix="bench_overhead_") as tmp:
+            with tempfile.TemporaryDirectory(prefix="bench_overhead_") as tmp, csloop.timed() as loops:
                 summary = run_scenario(SCENARIO, Path(tmp) / "run", ["plant.interface=co_simulation", "report=false",
                                                                      *sets], progress=False)
             wall = summary["wall_time"]
@@ -61,7 +50,6 @@ def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
                         "simulated": summary["end_time"] - summary["start_time"], "status": summary["status"]})
     finally:
         plant.CsPlant.advance = original  # type: ignore[method-assign]
-        csloop.build = build  # type: ignore[assignment]
     return out
 
 

@@ -282,16 +282,12 @@ static double input_value(Program *p, Input *in, double t) {
 /* The plant's inputs at t: 1 if any changed (and was set), 0 if none, -(8 * type + status) - 1 on failure. */
 static long set_inputs(Program *p, double t) {
     long i, j, order[3], n_order = 0, count[3] = {0, 0, 0}, changed = 0;
-    long first[3] = {-1, -1, -1};
     for (i = 0; i < p->n_inputs; i++) {
         Input *in = p->inputs + i;
         double v = input_value(p, in, t);
         if (v != in->held) { /* as Python's held != value (true for a NaN too) */
             long type = in->type, n;
-            if (first[type] < 0) {
-                first[type] = i;
-                order[n_order++] = type;
-            }
+            if (count[type] == 0) order[n_order++] = type; /* the types in the order of their first change */
             n = count[type]++;
             p->set_refs[type * p->n_inputs + n] = in->vr;
             if (type == 0)

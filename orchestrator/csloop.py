@@ -18,6 +18,8 @@ operations. Otherwise, or without the compiled module, the Python loop runs.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from ctypes import Structure, addressof, c_double, c_long, c_uint, c_void_p
 from typing import TYPE_CHECKING, Any
 
@@ -124,9 +126,9 @@ class CsLoop:
         if master._fall_flag is not None:
             values, index = master._fall_flag
             cell = _cell(values, index)
-            p.fall_flag = cell.buffer + 4 * index if cell.is_int else None
             if not cell.is_int:
                 raise Unsupported("a fallen output that is not Boolean")
+            p.fall_flag = cell.buffer + 4 * index
         self.chains = list(master.chains.values())
         chain_index = {id(chain): i for i, chain in enumerate(self.chains)}
         self._chains = (Chain * max(len(self.chains), 1))()
@@ -365,13 +367,32 @@ class CsLoop:
         return FMICallException(function=name, status=failed & 7)
 
 
+_timed: list[CsLoop] | None = None  # while ``timed`` is active: the loops built
+
+
 def build(master: Master) -> CsLoop | None:
     """The C loop for this run, or None (the Python loop runs)."""
     module = cbuild.load("csloop")
     if module is None:
         return None
     try:
-        return CsLoop(master, module)
+        loop = CsLoop(master, module)
     except Unsupported:
         return None
+    if _timed is not None:
+        loop.timing = True
+        _timed.append(loop)
+    return loop
+
+
+@contextmanager
+def timed() -> Iterator[list[CsLoop]]:
+    """While active, every loop built adds up its own timing (``CsLoop.seconds``); yields the list of them, as
+    they are built (the benchmarks' cost breakdown)."""
+    global _timed
+    outer, _timed = _timed, []
+    try:
+        yield _timed
+    finally:
+        _timed = outer
 

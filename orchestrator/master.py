@@ -340,6 +340,12 @@ class Master:
         names = dict(re.findall(r"(\d+) ([^,]+)", description.split(":", 1)[-1]))
         return f", {names[str(code)].strip()}" if str(code) in names and code else ""
 
+    def _fell(self, t: float) -> tuple[float, str]:
+        """The fall seen at communication point t: its time (an event inside the interval timed it earlier) and
+        the run's reason."""
+        fall_time = self.fall_time if self.fall_time is not None else t
+        return fall_time, f"the plant fell at t = {fall_time:.6g} s{self._fall_cause()}"
+
     def _fallen(self) -> bool:
         flag = self._fall_flag
         return flag is not None and bool(flag[0][flag[1]])
@@ -377,8 +383,7 @@ class Master:
                 read_plant()
                 if fall_values[fall_index] and status != "fell":  # _fallen(), without its frame
                     status = "fell"
-                    fall_time = self.fall_time if self.fall_time is not None else t
-                    reason = f"the plant fell at t = {fall_time:.6g} s{self._fall_cause()}"
+                    fall_time, reason = self._fell(t)
                     if stop_on_fall:
                         row(t)
                         break
@@ -450,8 +455,7 @@ class Master:
                 continue
             if code == csloop.FELL:
                 status = "fell"
-                fall_time = self.fall_time if self.fall_time is not None else t
-                reason = f"the plant fell at t = {fall_time:.6g} s{self._fall_cause()}"
+                fall_time, reason = self._fell(t)
                 if scenario.stop_on_fall:
                     self._row(t)
                     return status, reason, fall_time
