@@ -37,6 +37,7 @@
 
 #include "fmu_glue.h"
 #include "model_io.h"
+#include "vector_ops.h"
 
 #define JAC_MAX_AGE 20 /* communication steps a kept Jacobian may serve */
 
@@ -68,6 +69,9 @@ typedef struct {
     int nq, m, pos_row[NJ], vel_col[NJ], keep[NX];
     double gamma, lu[NX * NX], inverse_pivot[NX], rhs_red[NX]; /* lu: row-major, m x m */
     int pivots[NX];
+    /* J's entries that ls_solve reads, gathered contiguous by linsys: jq[i * m + r] = J[keep[r], pos_row[i]]
+       (the position columns), je[e * (n - ne) + c] = J[n - ne + e, c] (the accumulators' rows) */
+    double jq[NJ * NX], je[NE * NX];
     long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
     unsigned long long signature; /* bit k: full state k is integrated */
     CvodeStats st;
@@ -243,6 +247,10 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
             for (r = 0; r < m; r++) w->lu[r * m + col] -= gamma * gamma * jc[w->keep[r]];
         }
     }
+    for (i = 0; i < w->nq; i++)
+        for (r = 0; r < w->m; r++) w->jq[i * w->m + r] = J[w->pos_row[i] * n + w->keep[r]];
+    for (i = 0; i < w->ne; i++)
+        for (c = 0; c < n - w->ne; c++) w->je[i * (n - w->ne) + c] = J[c * n + n - w->ne + i];
     w->gamma = gamma;
     return 0;
 }
@@ -328,26 +336,27 @@ static int ls_setup(SUNLinearSolver LS, SUNMatrix A) {
 
 static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
     CvodeWork *w = (CvodeWork *)LS->content;
-    const double *J = w->inst->s.m.cs_jac, *bv = N_VGetArrayPointer(b);
+    const double *bv = N_VGetArrayPointer(b);
     double *xv = N_VGetArrayPointer(x), *z = w->rhs_red;
-    int n = w->n, i, r;
+    int m = w->m, controlled = w->n - w->ne, i, r;
     (void)A;
     (void)tol;
-    for (r = 0; r < w->m; r++) z[r] = bv[w->keep[r]];
+    for (r = 0; r < m; r++) z[r] = bv[w->keep[r]];
     for (i = 0; i < w->nq; i++) {
-        const double *jc = J + w->pos_row[i] * n;
+        const double *jc = w->jq + i * m;
         double g = w->gamma * bv[w->pos_row[i]];
-        for (r = 0; r < w->m; r++) z[r] += g * jc[w->keep[r]];
+        for (r = 0; r < m; r++) z[r] += g * jc[r];
     }
-    lu_solve(w->lu, w->m, w->pivots, w->inverse_pivot, z);
-    for (r = 0; r < w->m; r++) xv[w->keep[r]] = z[r];
+    lu_solve(w->lu, m, w->pivots, w->inverse_pivot, z);
+    for (r = 0; r < m; r++) xv[w->keep[r]] = z[r];
     for (i = 0; i < w->nq; i++) xv[w->pos_row[i]] = bv[w->pos_row[i]] + w->gamma * xv[w->vel_col[i]];
     /* an accumulator's row of (I - gamma J) d = b: d_e = b_e + gamma J_e d (J's accumulator columns are 0) */
-    for (i = n - w->ne; i < n; i++) {
+    for (i = 0; i < w->ne; i++) {
+        const double *je = w->je + i * controlled;
         double s = 0.0;
         int c;
-        for (c = 0; c < n - w->ne; c++) s += J[c * n + i] * xv[c];
-        xv[i] = bv[i] + w->gamma * s;
+        for (c = 0; c < controlled; c++) s += je[c] * xv[c];
+        xv[controlled + i] = bv[controlled + i] + w->gamma * s;
     }
     return SUNLS_SUCCESS;
 }
@@ -464,6 +473,10 @@ static CvodeWork *work(FmuInstance *inst, const double *x) {
     }
     w->weight_scale = sqrt((double)n / (double)(n - w->ne));
     if (!w->y || !w->abstol || !w->tmp) goto fail;
+    /* before CVodeInit: CVODE's own vectors are clones of y */
+    vector_ops_install(w->y);
+    vector_ops_install(w->abstol);
+    vector_ops_install(w->tmp);
     w->mem = CVodeCreate(CV_BDF, w->ctx);
     if (!w->mem) goto fail;
     w->A = SUNDenseMatrix(1, 1, w->ctx); /* a placeholder: linsys keeps the matrix in the workspace */

@@ -21,6 +21,7 @@ sources:
 - human_walk.c
 - init.c
 - cs_cvode.c
+- vector_ops.c
 cflags: []
 link:
 - /usr/lib/x86_64-linux-gnu/libsundials_cvodes.a
