@@ -130,7 +130,7 @@ void plant_rnea(const Kinematics *k, const double qd[NJ], const double qdd[NJ], 
     }
 }
 
-void plant_mass_matrix(const Kinematics *k, double H[NJ][NJ]) {
+void plant_mass_matrix(const Kinematics *k, const int needed[NJ], double H[NJ][NJ]) {
     /* composite (suffix) sums of mass, first moment and second moment about the world origin */
     double mt = 0.0, S[2] = {0.0, 0.0}, Q = 0.0;
     int j, i;
@@ -140,6 +140,7 @@ void plant_mass_matrix(const Kinematics *k, double H[NJ][NJ]) {
         S[0] += k->m[j] * k->com[j][0];
         S[1] += k->m[j] * k->com[j][1];
         Q += k->I[j] + k->m[j] * (k->com[j][0] * k->com[j][0] + k->com[j][1] * k->com[j][1]);
+        if (!needed[j]) continue;
         if (k->revolute[j]) {
             /* unit angular acceleration about org[j] of everything from body j on */
             double r0 = S[0] - mt * k->org[j][0], r1 = S[1] - mt * k->org[j][1];
@@ -153,6 +154,7 @@ void plant_mass_matrix(const Kinematics *k, double H[NJ][NJ]) {
         }
         for (i = 0; i <= j; i++) {
             double h;
+            if (!needed[i]) continue;
             if (k->revolute[i])
                 h = Mz - (k->org[i][0] * F1 - k->org[i][1] * F0);
             else

@@ -59,7 +59,7 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
     double fext[NJ][3], H[NJ][NJ], A[NJ][NJ], b[NJ], vorg[NJ][2], wf[NJ];
     double pw[NE];
     double stored = 0.0, stored_ground = 0.0, grf[2] = {0.0, 0.0};
-    int fidx[NJ], nf = 0, j, c, i;
+    int fidx[NJ], needed[NJ], nf = 0, j, c, i;
     Kinematics k;
     KneeDevice kd;
     HumanAction h;
@@ -172,7 +172,10 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
 
     /* hybrid dynamics */
     plant_rnea(&k, qd, qdd, p->gravity, (const double(*)[3])fext, C);
-    plant_mass_matrix(&k, H);
+    /* a locked joint's row only for its torque output: without outputs its torque is not needed (it does no
+       work, qd = 0) */
+    for (j = 0; j < NJ; j++) needed[j] = out != NULL || p->mode[j] != MODE_LOCKED;
+    plant_mass_matrix(&k, needed, H);
     for (i = 0; i < nf; i++) {
         b[i] = tau_app[fidx[i]] - C[fidx[i]];
         for (j = 0; j < nf; j++) A[i][j] = H[fidx[i]][fidx[j]];
@@ -182,6 +185,8 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
     for (j = 0; j < NJ; j++) {
         if (p->mode[j] == MODE_FORWARD) {
             tau[j] = tau_app[j];
+        } else if (!needed[j]) {
+            tau[j] = 0.0;
         } else {
             double s = C[j];
             for (i = 0; i < nf; i++) s += H[j][fidx[i]] * qdd[fidx[i]];

@@ -110,7 +110,8 @@ void plant_kinematics(const PlantParams *p, const double q[NJ], Kinematics *k);
    gravity_on). f_ext[body joint][3] = (Fx, Fy, moment about the world origin). */
 void plant_rnea(const Kinematics *k, const double qd[NJ], const double qdd[NJ], double gravity,
                 const double fext[NJ][3], double tau[NJ]);
-void plant_mass_matrix(const Kinematics *k, double H[NJ][NJ]);
+/* H's rows and columns of the joints with needed[j] != 0 (the others are left as they are) */
+void plant_mass_matrix(const Kinematics *k, const int needed[NJ], double H[NJ][NJ]);
 /* World velocity of every frame origin and angular velocity of every frame. */
 void plant_velocities(const Kinematics *k, const double qd[NJ], double v[NJ][2], double w[NJ]);
 /* Contact point c: the joint whose body carries it and its coordinates in that frame. */
