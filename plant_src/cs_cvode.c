@@ -71,7 +71,9 @@ typedef struct {
     int pivots[NX];
     /* J's entries that ls_solve reads, gathered contiguous by linsys: jq[i * m + r] = J[keep[r], pos_row[i]]
        (the position columns), je[e * (n - ne) + c] = J[n - ne + e, c] (the accumulators' rows) */
-    double jq[NJ * NX], je[NE * NX];
+    double jq[NJ * NX], je[NE * NX], jk[NX * NX]; /* jk[k * m + r] = J[keep[r], keep[k]] */
+    int red[NX];      /* position of an unknown in the reduced system */
+    int structure_ok; /* nq, pos_row, vel_col, keep, m, red, jq and je are those of the current Jacobian */
     long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
     unsigned long long signature; /* bit k: full state k is integrated */
     CvodeStats st;
@@ -171,6 +173,7 @@ static int jacobian(CvodeWork *w, realtype t, N_Vector y, N_Vector fy, N_Vector 
             return 0;
         w->conv_fails_seen = ncf;
     }
+    w->structure_ok = 0; /* cs_jac changes */
     for (col = 0; col < w->n; col++) {
         double *jc = m->cs_jac + col * w->n, keep = yv[col], inc;
         if (col >= w->n - w->ne) { /* an energy accumulator: the right-hand side does not depend on it */
@@ -212,45 +215,51 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
         if (jacobian(w, t, y, fy, tmp1) != 0) return 1;
         *jcur = SUNTRUE;
     }
-    /* the position rows and their velocity columns (select_states lists q and qd of the same joints) */
-    w->nq = 0;
-    memset(is_pos, 0, sizeof is_pos);
-    for (i = 0; i < n; i++) {
-        int j = w->index[i] - X_Q;
-        if (j >= 0 && j < NJ) {
-            for (k = 0; k < n && w->index[k] != X_QD + j; k++) continue;
-            if (k == n) break; /* no velocity state: no elimination (the check below) */
-            w->pos_row[w->nq] = i;
-            w->vel_col[w->nq++] = k;
-            is_pos[i] = 1;
+    if (!w->structure_ok) { /* once per Jacobian: a setup with the same Jacobian only changes gamma */
+        /* the position rows and their velocity columns (select_states lists q and qd of the same joints) */
+        w->nq = 0;
+        memset(is_pos, 0, sizeof is_pos);
+        for (i = 0; i < n; i++) {
+            int j = w->index[i] - X_Q;
+            if (j >= 0 && j < NJ) {
+                for (k = 0; k < n && w->index[k] != X_QD + j; k++) continue;
+                if (k == n) break; /* no velocity state: no elimination (the check below) */
+                w->pos_row[w->nq] = i;
+                w->vel_col[w->nq++] = k;
+                is_pos[i] = 1;
+            }
         }
+        if (i < n) w->nq = 0;
+        for (i = 0; i < w->nq; i++)
+            for (c = 0; c < n; c++)
+                if (J[c * n + w->pos_row[i]] != (c == w->vel_col[i] ? 1.0 : 0.0)) w->nq = 0;
+        if (w->nq == 0) memset(is_pos, 0, sizeof is_pos);
+        w->m = 0;
+        for (i = 0; i < n - w->ne; i++) /* the accumulators' rows: after the others (ls_solve) */
+            if (!is_pos[i]) w->keep[w->m++] = i;
+        for (k = 0; k < w->m; k++) {
+            w->red[w->keep[k]] = k;
+            for (r = 0; r < w->m; r++) w->jk[k * w->m + r] = J[w->keep[k] * n + w->keep[r]];
+        }
+        for (i = 0; i < w->nq; i++)
+            for (r = 0; r < w->m; r++) w->jq[i * w->m + r] = J[w->pos_row[i] * n + w->keep[r]];
+        for (i = 0; i < w->ne; i++)
+            for (c = 0; c < n - w->ne; c++) w->je[i * (n - w->ne) + c] = J[c * n + n - w->ne + i];
+        w->structure_ok = 1;
     }
-    if (i < n) w->nq = 0;
-    for (i = 0; i < w->nq; i++)
-        for (c = 0; c < n; c++)
-            if (J[c * n + w->pos_row[i]] != (c == w->vel_col[i] ? 1.0 : 0.0)) w->nq = 0;
-    if (w->nq == 0) memset(is_pos, 0, sizeof is_pos);
-    w->m = 0;
-    for (i = 0; i < n - w->ne; i++) /* the accumulators' rows: after the others (ls_solve) */
-        if (!is_pos[i]) w->keep[w->m++] = i;
     /* S, row-major (lu_factor), column by column of J */
     {
-        int red[NX], m = w->m; /* red: position of an unknown in the reduced system */
-        for (k = 0; k < m; k++) red[w->keep[k]] = k;
+        int m = w->m;
         for (k = 0; k < m; k++) {
-            const double *jc = J + w->keep[k] * n;
-            for (r = 0; r < m; r++) w->lu[r * m + k] = (r == k ? 1.0 : 0.0) - gamma * jc[w->keep[r]];
+            const double *jc = w->jk + k * m;
+            for (r = 0; r < m; r++) w->lu[r * m + k] = (r == k ? 1.0 : 0.0) - gamma * jc[r];
         }
         for (i = 0; i < w->nq; i++) {
-            const double *jc = J + w->pos_row[i] * n;
-            int col = red[w->vel_col[i]];
-            for (r = 0; r < m; r++) w->lu[r * m + col] -= gamma * gamma * jc[w->keep[r]];
+            const double *jc = w->jq + i * m;
+            int col = w->red[w->vel_col[i]];
+            for (r = 0; r < m; r++) w->lu[r * m + col] -= gamma * gamma * jc[r];
         }
     }
-    for (i = 0; i < w->nq; i++)
-        for (r = 0; r < w->m; r++) w->jq[i * w->m + r] = J[w->pos_row[i] * n + w->keep[r]];
-    for (i = 0; i < w->ne; i++)
-        for (c = 0; c < n - w->ne; c++) w->je[i * (n - w->ne) + c] = J[c * n + n - w->ne + i];
     w->gamma = gamma;
     return 0;
 }
@@ -573,6 +582,7 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
     w->st.restarts++;
     memset(w->st.base, 0, sizeof w->st.base);
     w->conv_fails_seen = 0;
+    w->structure_ok = 0; /* the kept Jacobian may be another one now (fmi2SetFMUstate) */
     CVodeSetMaxNumSteps(w->mem, 100000);
     CVodeSetInitStep(w->mem, first_step);
     /* the step size grows fast after each restart: refactor the Newton matrix only when gamma changed by more
