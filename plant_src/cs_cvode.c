@@ -71,7 +71,11 @@ typedef struct {
     int pivots[NX];
     /* J's entries that ls_solve reads, gathered contiguous by linsys: jq[i * m + r] = J[keep[r], pos_row[i]]
        (the position columns), je[e * (n - ne) + c] = J[n - ne + e, c] (the accumulators' rows) */
-    double jq[NJ * NX], je[NE * NX], jk[NX * NX]; /* jk[k * m + r] = J[keep[r], keep[k]] */
+    double jq[NJ * NX], jk[NX * NX]; /* jk[k * m + r] = J[keep[r], keep[k]] */
+    /* the accumulators' rows of J without their zeros (most powers depend on a few states, and the ground's
+       are 0 in swing): row e has je_value[i], je_column[i] for i from je_start[e] to je_start[e + 1] */
+    int je_start[NE + 1], je_column[NE * NX];
+    double je_value[NE * NX];
     int red[NX];      /* position of an unknown in the reduced system */
     int structure_ok; /* nq, pos_row, vel_col, keep, m, red, jq and je are those of the current Jacobian */
     long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
@@ -243,8 +247,16 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
         }
         for (i = 0; i < w->nq; i++)
             for (r = 0; r < w->m; r++) w->jq[i * w->m + r] = J[w->pos_row[i] * n + w->keep[r]];
-        for (i = 0; i < w->ne; i++)
-            for (c = 0; c < n - w->ne; c++) w->je[i * (n - w->ne) + c] = J[c * n + n - w->ne + i];
+        w->je_start[0] = 0;
+        for (i = 0; i < w->ne; i++) {
+            int nz = w->je_start[i];
+            for (c = 0; c < n - w->ne; c++)
+                if (J[c * n + n - w->ne + i] != 0.0) {
+                    w->je_value[nz] = J[c * n + n - w->ne + i];
+                    w->je_column[nz++] = c;
+                }
+            w->je_start[i + 1] = nz;
+        }
         w->structure_ok = 1;
     }
     /* S, row-major (lu_factor), column by column of J */
@@ -361,10 +373,9 @@ static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, rea
     for (i = 0; i < w->nq; i++) xv[w->pos_row[i]] = bv[w->pos_row[i]] + w->gamma * xv[w->vel_col[i]];
     /* an accumulator's row of (I - gamma J) d = b: d_e = b_e + gamma J_e d (J's accumulator columns are 0) */
     for (i = 0; i < w->ne; i++) {
-        const double *je = w->je + i * controlled;
         double s = 0.0;
-        int c;
-        for (c = 0; c < controlled; c++) s += je[c] * xv[c];
+        int k;
+        for (k = w->je_start[i]; k < w->je_start[i + 1]; k++) s += w->je_value[k] * xv[w->je_column[k]];
         xv[controlled + i] = bv[controlled + i] + w->gamma * s;
     }
     return SUNLS_SUCCESS;
