@@ -23,6 +23,8 @@
  *   system (linsys) is solved without the position rows and the accumulators' rows (an LU of 12 unknowns, not
  *   25); an accumulator's correction follows from the others'. So the powers cost no evaluation of their own
  *   (as CVODES quadratures they cost one per step, 26 % of the evaluations in the 40 s trial).
+ * - CVODE's vectors use the plant's own serial vector operations (vector_ops.c: Debian's SUNDIALS archives are
+ *   built without optimization), bit-identical to SUNDIALS'.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -63,6 +65,7 @@ typedef struct {
     double rel_tol;
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
+    PlantInputs inputs; /* the instance's inputs, read once per doStep (they hold during it) */
     /* The Newton system (I - gamma J) d = b (see linsys): the position rows pos_row[i] (q of a joint) with
        their velocity columns vel_col[i], the other m unknowns keep[] (nq = 0: none eliminated), and the LU
        factors of the reduced matrix */
@@ -117,11 +120,11 @@ static void expand(CvodeWork *w, const double *y) {
 
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data) {
     CvodeWork *w = (CvodeWork *)user_data;
-    double dx[NX], *yd = N_VGetArrayPointer(ydot);
+    double dx[NX], *yd = NV_DATA_S(ydot);
     int k;
-    expand(w, N_VGetArrayPointer(y));
+    expand(w, NV_DATA_S(y));
     w->st.evals++;
-    if (plant_evaluate_at(w->inst, t, w->full, dx, NULL) != 0) return 1;
+    if (plant_rhs(&w->inst->s.m.params, &w->inputs, t, w->full, dx, NULL) != 0) return 1;
     for (k = 0; k < w->n; k++) yd[k] = dx[w->index[k]];
     return 0;
 }
@@ -134,7 +137,7 @@ static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
     double z[NZ];
     int k, n = 0;
     (void)t;
-    expand(w, N_VGetArrayPointer(y));
+    expand(w, NV_DATA_S(y));
     plant_event_indicators_of_state(&w->inst->s.m.params, plant_human(w->inst), w->full, z);
     for (k = 0; k < NZ; k++)
         if (k < Z_STICK || k >= Z_STICK + NC_FOOT) g[n++] = z[k];
@@ -145,8 +148,8 @@ static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
    accumulators, scaled by weight_scale, and 0 for the accumulators. */
 static int weights(N_Vector y, N_Vector ewt, void *user_data) {
     const CvodeWork *w = (const CvodeWork *)user_data;
-    const double *yv = N_VGetArrayPointer(y), *atol = N_VGetArrayPointer(w->abstol);
-    double *wv = N_VGetArrayPointer(ewt);
+    const double *yv = NV_DATA_S(y), *atol = NV_DATA_S(w->abstol);
+    double *wv = NV_DATA_S(ewt);
     int k, controlled = w->n - w->ne;
     for (k = 0; k < w->n; k++) {
         double tol = w->rel_tol * fabs(yv[k]) + atol[k];
@@ -165,7 +168,7 @@ static int weights(N_Vector y, N_Vector ewt, void *user_data) {
    when Newton's method then fails. */
 static int jacobian(CvodeWork *w, realtype t, N_Vector y, N_Vector fy, N_Vector tmp) {
     ModelState *m = &w->inst->s.m;
-    double *yv = N_VGetArrayPointer(y), *f0 = N_VGetArrayPointer(fy), *f1 = N_VGetArrayPointer(tmp);
+    double *yv = NV_DATA_S(y), *f0 = NV_DATA_S(fy), *f1 = NV_DATA_S(tmp);
     int col, row;
     {
         /* reuse the kept Jacobian while Newton's method converges with it (CVODE also asks after error test
@@ -357,8 +360,8 @@ static int ls_setup(SUNLinearSolver LS, SUNMatrix A) {
 
 static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
     CvodeWork *w = (CvodeWork *)LS->content;
-    const double *bv = N_VGetArrayPointer(b);
-    double *xv = N_VGetArrayPointer(x), *z = w->rhs_red;
+    const double *bv = NV_DATA_S(b);
+    double *xv = NV_DATA_S(x), *z = w->rhs_red;
     int m = w->m, controlled = w->n - w->ne, i, r;
     (void)A;
     (void)tol;
@@ -570,7 +573,7 @@ static double next_stop(const FmuInstance *inst, double t) {
 /* CVODE's solution at time t (inside its last step) into w->full. */
 static int solution_at(CvodeWork *w, double t) {
     if (CVodeGetDky(w->mem, t, 0, w->tmp) != CV_SUCCESS) return -1;
-    expand(w, N_VGetArrayPointer(w->tmp));
+    expand(w, NV_DATA_S(w->tmp));
     return 0;
 }
 
@@ -585,10 +588,11 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
     if (w == NULL) return fmu_error(inst, "fmi2DoStep: could not set up the integrator (out of memory?)");
     memcpy(w->full, x, sizeof w->full);
     for (k = 0; k < w->n; k++) {
-        N_VGetArrayPointer(w->y)[k] = x[w->index[k]];
-        N_VGetArrayPointer(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
+        NV_DATA_S(w->y)[k] = x[w->index[k]];
+        NV_DATA_S(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
     w->rel_tol = r[VR_cs_rel_tol];
+    plant_read_inputs(inst, &w->inputs);
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
     w->st.restarts++;
     memset(w->st.base, 0, sizeof w->st.base);
@@ -673,6 +677,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         m->cs_restart = 0;
     }
     memcpy(m->cs_inputs, u, sizeof u);
+    plant_read_inputs(inst, &w->inputs); /* restart() reads them again when it makes a new workspace */
     /* CVODE steps past the step's end by less than a communication step: its steps stay as long as when it
        stopped at every communication point */
     CVodeSetMaxStep(w->mem, inst->s.r[VR_cs_max_step] > 0 ? fmin(inst->s.r[VR_cs_max_step], h) : h);
