@@ -25,34 +25,30 @@ void plant_contact_point(const PlantParams *p, int c, int *joint, double r[2]) {
     }
 }
 
-/* Solves A z = b in place (A symmetric positive definite, n x n stored in the leading block): Cholesky, with the
-   reciprocals of L's diagonal (one division a column instead of one an entry). */
+/* Solves A z = b in place (A symmetric positive definite, n x n stored in the leading block). */
 static int cholesky_solve(double A[NJ][NJ], double b[NJ], int n) {
-    double inverse_diagonal[NJ];
     int i, j, k;
     for (j = 0; j < n; j++) {
-        double d = A[j][j], inverse;
+        double d = A[j][j];
         for (k = 0; k < j; k++) d -= A[j][k] * A[j][k];
         if (!(d > 0.0)) return -1;
         d = sqrt(d);
-        inverse = 1.0 / d;
         A[j][j] = d;
-        inverse_diagonal[j] = inverse;
         for (i = j + 1; i < n; i++) {
             double s = A[i][j];
             for (k = 0; k < j; k++) s -= A[i][k] * A[j][k];
-            A[i][j] = s * inverse;
+            A[i][j] = s / d;
         }
     }
     for (i = 0; i < n; i++) {
         double s = b[i];
         for (k = 0; k < i; k++) s -= A[i][k] * b[k];
-        b[i] = s * inverse_diagonal[i];
+        b[i] = s / A[i][i];
     }
     for (i = n - 1; i >= 0; i--) {
         double s = b[i];
         for (k = i + 1; k < n; k++) s -= A[k][i] * b[k];
-        b[i] = s * inverse_diagonal[i];
+        b[i] = s / A[i][i];
     }
     return 0;
 }
