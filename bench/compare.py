@@ -1,0 +1,72 @@
+"""Before/after on a drifting machine: the 40 s trial on two FMU folders, runs paired and alternating.
+
+    python -m bench.compare BEFORE_DIR AFTER_DIR [--pairs N] [--interface cs|me] [--set KEY=VALUE ...]
+
+Each folder holds plant.fmu and the knee FMUs (e.g. a copy of fmus/ before a change). The runs go in one
+process, BEFORE and AFTER alternating (the order swapped every pair), so that a slow spell of the machine
+falls on both; the result is the median and quartiles of the per-pair ratios AFTER / BEFORE of the master's
+wall time, besides each folder's minimum and median. Not part of ``make bench``: it answers "did this change
+make the run faster", which the machine's drift (up to 1.6x between runs minutes apart) hides in two
+separate benches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / "scenarios" / "walk_40s_damping.yaml"
+INTERFACES = {"cs": "co_simulation", "me": "model_exchange"}
+
+
+def paired_ratios(before: list[float], after: list[float]) -> dict[str, float]:
+    """Median and quartiles of after[i] / before[i]."""
+    if len(before) != len(after) or len(before) < 2:
+        raise ValueError("compare needs at least two pairs of runs")
+    ratios = [a / b for b, a in zip(before, after)]
+    q1, median, q3 = statistics.quantiles(ratios, n=4)
+    return {"median": statistics.median(ratios), "q1": q1, "q3": q3}
+
+
+def run_pairs(folders: tuple[Path, Path], pairs: int, interface: str, sets: list[str]) -> dict[Path, list[float]]:
+    from orchestrator.runner import run_scenario
+
+    walls: dict[Path, list[float]] = {folder: [] for folder in folders}
+    with tempfile.TemporaryDirectory(prefix="bench_compare_") as tmp:
+        for k in range(pairs):
+            for folder in folders if k % 2 == 0 else folders[::-1]:
+                summary = run_scenario(SCENARIO, Path(tmp) / "run", [
+                    f"plant.interface={INTERFACES[interface]}", "report=false", f"plant.fmu={folder / 'plant.fmu'}",
+                    f"controllers.knee.fmu={folder / 'damping_knee.fmu'}", *sets], progress=False)
+                if summary["status"] != "completed":
+                    raise SystemExit(f"compare: {folder}: the run did not complete: {summary.get('reason')}")
+                walls[folder].append(summary["wall_time"])
+    return walls
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("before", type=Path)
+    parser.add_argument("after", type=Path)
+    parser.add_argument("--pairs", type=int, default=20)
+    parser.add_argument("--interface", choices=sorted(INTERFACES), default="cs")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args()
+    folders = (args.before.resolve(), args.after.resolve())
+    for folder in folders:
+        if not (folder / "plant.fmu").is_file():
+            raise SystemExit(f"compare: {folder}: no plant.fmu there")
+    walls = run_pairs(folders, args.pairs, args.interface, args.sets)
+    for name, folder in zip(("before", "after"), folders):
+        values = walls[folder]
+        print(f"{name:6s} {folder}: min {min(values):.4f} s  median {statistics.median(values):.4f} s")
+    ratio: dict[str, Any] = paired_ratios(walls[folders[0]], walls[folders[1]])
+    print(f"after / before, per pair: median {ratio['median']:.3f} (quartiles {ratio['q1']:.3f}–{ratio['q3']:.3f})")
+
+
+if __name__ == "__main__":
+    main()
