@@ -72,15 +72,15 @@ typedef struct {
     int nq, m, pos_row[NJ], vel_col[NJ], keep[NX];
     double gamma, lu[NX * NX], inverse_pivot[NX], rhs_red[NX]; /* lu: row-major, m x m */
     int pivots[NX];
-    /* J's entries that ls_solve reads, gathered contiguous by linsys: jq[i * m + r] = J[keep[r], pos_row[i]]
-       (the position columns), je[e * (n - ne) + c] = J[n - ne + e, c] (the accumulators' rows) */
-    double jq[NJ * NX], jk[NX * NX]; /* jk[k * m + r] = J[keep[r], keep[k]] */
+    /* J's entries that linsys and ls_solve read, gathered contiguous: jq[i * m + r] = J[keep[r], pos_row[i]]
+       (the position columns), jk[k * m + r] = J[keep[r], keep[k]] (the reduced system's) */
+    double jq[NJ * NX], jk[NX * NX];
     /* the accumulators' rows of J without their zeros (most powers depend on a few states, and the ground's
        are 0 in swing): row e has je_value[i], je_column[i] for i from je_start[e] to je_start[e + 1] */
     int je_start[NE + 1], je_column[NE * NX];
     double je_value[NE * NX];
     int red[NX];      /* position of an unknown in the reduced system */
-    int structure_ok; /* nq, pos_row, vel_col, keep, m, red, jq and je are those of the current Jacobian */
+    int structure_ok; /* nq, pos_row, vel_col, keep, m, red, jq, jk and je_* are those of the current Jacobian */
     long conv_fails_seen; /* Newton convergence failures of this restart when the Jacobian was last fresh */
     unsigned long long signature; /* bit k: full state k is integrated */
     CvodeStats st;
@@ -677,7 +677,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         m->cs_restart = 0;
     }
     memcpy(m->cs_inputs, u, sizeof u);
-    plant_read_inputs(inst, &w->inputs); /* restart() reads them again when it makes a new workspace */
+    if (going_on) plant_read_inputs(inst, &w->inputs); /* (restart() reads them: it may make a new workspace) */
     /* CVODE steps past the step's end by less than a communication step: its steps stay as long as when it
        stopped at every communication point */
     CVodeSetMaxStep(w->mem, inst->s.r[VR_cs_max_step] > 0 ? fmin(inst->s.r[VR_cs_max_step], h) : h);
