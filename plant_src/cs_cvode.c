@@ -521,16 +521,14 @@ fail:
 
 /* The inputs that enter the right-hand side (model.h); speed_cmd and walk act only through the human
    controller's discrete update. */
-static void rhs_inputs(const FmuInstance *inst, double v[CS_N_INPUTS]) {
-    PlantInputs u;
+static void rhs_inputs(const PlantInputs *u, double v[CS_N_INPUTS]) {
     int j, n = 0;
-    plant_read_inputs(inst, &u);
-    v[n++] = u.knee_damping_cmd;
-    v[n++] = u.knee_current_cmd;
-    v[n++] = u.force_x_ext;
-    v[n++] = u.force_y_ext;
-    for (j = 0; j < NJ; j++) v[n++] = u.torque_ext[j];
-    for (j = 0; j < NJ; j++) v[n++] = u.qdd_ref[j];
+    v[n++] = u->knee_damping_cmd;
+    v[n++] = u->knee_current_cmd;
+    v[n++] = u->force_x_ext;
+    v[n++] = u->force_y_ext;
+    for (j = 0; j < NJ; j++) v[n++] = u->torque_ext[j];
+    for (j = 0; j < NJ; j++) v[n++] = u->qdd_ref[j];
 }
 
 /* The right-hand side's outputs at the instance's time and state x if the last doStep left them (NULL: not
@@ -577,8 +575,9 @@ static int solution_at(CvodeWork *w, double t) {
     return 0;
 }
 
-/* (Re)starts the integrator at time t from the full state x. */
-static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, double t, double first_step) {
+/* (Re)starts the integrator at time t from the full state x, with the doStep's inputs. */
+static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, const PlantInputs *inputs, double t,
+                          double first_step) {
     const fmi2Real *r = inst->s.r;
     CvodeWork *w = (CvodeWork *)inst->workspace;
     int k;
@@ -592,7 +591,7 @@ static fmi2Status restart(FmuInstance *inst, CvodeWork **wp, const double *x, do
         NV_DATA_S(w->abstol)[k] = r[VR_cs_abs_tol] * fmu_state_nominal[w->index[k]];
     }
     w->rel_tol = r[VR_cs_rel_tol];
-    plant_read_inputs(inst, &w->inputs);
+    w->inputs = *inputs;
     if (CVodeReInit(w->mem, t, w->y) != CV_SUCCESS) return fmu_error(inst, "fmi2DoStep: CVodeReInit failed");
     w->st.restarts++;
     memset(w->st.base, 0, sizeof w->st.base);
@@ -634,6 +633,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     int flag, terminate = 0, restarts = 0, time_event, ended_on_event = 0, going_on;
     HumanWalkState human_before;
     fmi2Status status;
+    PlantInputs inputs; /* they hold during the doStep */
     PlantOutputs o;
     plant_read_states(inst, x);
     if (inst->workspace) { /* a new doStep's statistics */
@@ -653,7 +653,8 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         plant_check_fall(inst, &o, &terminate);
         if (terminate) return fell_at(inst, x, t);
     }
-    rhs_inputs(inst, u);
+    plant_read_inputs(inst, &inputs);
+    rhs_inputs(&inputs, u);
     going_on = !time_event && memcmp(&human_before, &m->human, sizeof human_before) == 0 && may_continue(inst, x, u);
     if (going_on) {
         /* go on with CVODE's history (it may already have stepped past t); a changed next time event
@@ -672,12 +673,13 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     }
     if (!going_on) {
         /* start with the step size the last step ended with (part of the FMU state, so deterministic) */
-        status = restart(inst, &w, x, t, m->cs_last_step > 0 && m->cs_last_step < h ? m->cs_last_step : 0.0);
+        status = restart(inst, &w, x, &inputs, t,
+                         m->cs_last_step > 0 && m->cs_last_step < h ? m->cs_last_step : 0.0);
         if (status != fmi2OK) return status;
         m->cs_restart = 0;
     }
     memcpy(m->cs_inputs, u, sizeof u);
-    if (going_on) plant_read_inputs(inst, &w->inputs); /* (restart() reads them: it may make a new workspace) */
+    if (going_on) w->inputs = inputs; /* (restart() sets them: it may make a new workspace) */
     /* CVODE steps past the step's end by less than a communication step: its steps stay as long as when it
        stopped at every communication point */
     CVodeSetMaxStep(w->mem, inst->s.r[VR_cs_max_step] > 0 ? fmin(inst->s.r[VR_cs_max_step], h) : h);
@@ -716,7 +718,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
             if (++restarts > 10000)
                 return fmu_error(inst, "fmi2DoStep: more than 10000 events in one step (chattering at t = %.9g)", tev);
             memcpy(x, w->full, sizeof x);
-            status = restart(inst, &w, x, tev, 0.0);
+            status = restart(inst, &w, x, &inputs, tev, 0.0);
             if (status != fmi2OK) return status;
         } else {
             ended_on_event = 1; /* the state of the event is the step's end; the next doStep restarts */
