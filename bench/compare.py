@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import tempfile
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIO = ROOT / "scenarios" / "walk_40s_damping.yaml"
-INTERFACES = {"cs": "co_simulation", "me": "model_exchange"}
+from bench.cases import INTERFACES, SCENARIOS, Case
+from bench.timing import run_case
+
+SCENARIO = SCENARIOS / "walk_40s_damping.yaml"
 
 
 def paired_ratios(before: list[float], after: list[float]) -> dict[str, float]:
@@ -33,18 +33,17 @@ def paired_ratios(before: list[float], after: list[float]) -> dict[str, float]:
 
 
 def run_pairs(folders: tuple[Path, Path], pairs: int, interface: str, sets: list[str]) -> dict[Path, list[float]]:
-    from orchestrator.runner import run_scenario
-
+    cases = {folder: Case(folder.name, SCENARIO, [f"plant.interface={INTERFACES[interface]}", "report=false",
+                                                  f"plant.fmu={folder / 'plant.fmu'}",
+                                                  f"controllers.knee.fmu={folder / 'damping_knee.fmu'}", *sets])
+             for folder in folders}
     walls: dict[Path, list[float]] = {folder: [] for folder in folders}
-    with tempfile.TemporaryDirectory(prefix="bench_compare_") as tmp:
-        for k in range(pairs):
-            for folder in folders if k % 2 == 0 else folders[::-1]:
-                summary = run_scenario(SCENARIO, Path(tmp) / "run", [
-                    f"plant.interface={INTERFACES[interface]}", "report=false", f"plant.fmu={folder / 'plant.fmu'}",
-                    f"controllers.knee.fmu={folder / 'damping_knee.fmu'}", *sets], progress=False)
-                if summary["status"] != "completed":
-                    raise SystemExit(f"compare: {folder}: the run did not complete: {summary.get('reason')}")
-                walls[folder].append(summary["wall_time"])
+    for k in range(pairs):
+        for folder in folders if k % 2 == 0 else folders[::-1]:
+            summary = run_case(cases[folder])
+            if summary["status"] != "completed":
+                raise SystemExit(f"compare: {folder}: the run did not complete: {summary.get('reason')}")
+            walls[folder].append(summary["wall_time"])
     return walls
 
 
