@@ -23,7 +23,10 @@ from fmu_driver import FmuDriver
 sys.path.insert(0, str(ROOT / "fmu_common"))
 from build_fmu import CFLAGS  # noqa: E402
 
-STATES = ["q0", "q_stk", "q_hip", "q_swk", "qd0", "qd_stk", "qd_hip", "qd_swk"]
+STATES = ["q0", "q_stk", "q_hip", "q_swk", "qd0", "qd_stk", "qd_hip", "qd_swk"]  # q, qd: what the oracles see
+# the FMU's continuous states: q, qd and the phase origin (hip x relative to the stance foot at the step's start;
+# derivative 0, reset at each impact), a state so that fmi2SetContinuousStates sets everything the flow depends on
+CONTINUOUS_STATES = [*STATES, "phase_origin"]
 SUBJECTS = yaml.safe_load((ROOT / "plant_src" / "biped" / "subjects.yaml").read_text())
 
 
@@ -91,12 +94,56 @@ def test_dynamics_match_newtons_law(biped_fmu: Path, subject: int) -> None:
             qd = rng.uniform(-6.0, 6.0, 4)
             torque = rng.uniform(-50.0, 50.0)
             driver.set({"knee_torque_cmd": torque})
-            dx = derivatives(driver, np.concatenate([q, qd]))
+            dx = derivatives(driver, np.concatenate([q, qd, [rng.uniform(-0.5, 0.5)]]))  # the 9th: phase origin
             expected = model.accelerations(q, qd, np.array([0.0, 0.0, 0.0, torque]))
             np.testing.assert_allclose(dx[:4], qd, rtol=0, atol=0)
-            np.testing.assert_allclose(dx[4:], expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+            np.testing.assert_allclose(dx[4:8], expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+            assert dx[8] == 0.0
     finally:
         driver.close()
+
+
+def test_phase_origin_is_the_ninth_continuous_state(biped_fmu: Path) -> None:
+    """The states in order, derivative 0; at the start the origin is the hip's x (phase 0), and a perturbation of
+    the state vector through fmi2SetContinuousStates moves the phase with it: sigma = (x_hip - origin) / vbar."""
+    description = FmuDriver(biped_fmu, "ModelExchange")
+    try:
+        states = [d.variable.derivative.name for d in description.model_description.derivatives]
+        assert states == CONTINUOUS_STATES and description.model_description.numberOfContinuousStates == 9
+    finally:
+        description.close()
+    driver = model_exchange(biped_fmu, {"prosthesis.enabled": False})
+    try:
+        x = np.zeros(9)
+        driver.fmu.getContinuousStates(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), len(x))
+        hip = driver.get("hip_x") - driver.get("stance_foot_x")
+        assert x[8] == driver.get("phase_origin") == hip and driver.get("phase") == 0.0
+        vbar = driver.get("human.p_hip.a6")
+        before = derivatives(driver, x)
+        assert before[8] == 0.0
+        shifted = derivatives(driver, x + np.eye(9)[8] * 0.01)
+        assert driver.get("phase_origin") == x[8] + 0.01
+        assert driver.get("phase") == pytest.approx((hip - (x[8] + 0.01)) / vbar, abs=1e-15)
+        assert shifted[8] == 0.0 and np.max(np.abs(shifted[4:8] - before[4:8])) > 1e-3  # the control saw it
+        np.testing.assert_array_equal(shifted[:4], before[:4])
+    finally:
+        driver.close()
+
+
+def test_phase_origin_is_constant_in_a_step_and_reset_at_each_impact(biped_fmu: Path) -> None:
+    result = simulate_fmu(str(biped_fmu), fmi_type="ModelExchange", stop_time=3.0, output_interval=0.001,
+                          relative_tolerance=1e-8, start_values={"prosthesis.enabled": False},
+                          output=["step_count", "phase", "phase_origin", "hip_x", "stance_foot_x"])
+    count, origin, phase = result["step_count"], result["phase_origin"], result["phase"]
+    assert count[-1] >= 5
+    vbar = yaml.safe_load((ROOT / "plant_src" / "biped" / "model.yaml").read_text())
+    vbar = next(v["start"] for v in vbar["variables"] if v["name"] == "human.p_hip.a6")
+    np.testing.assert_allclose(phase, (result["hip_x"] - result["stance_foot_x"] - origin) / vbar, rtol=0,
+                               atol=1e-12)
+    for step in range(int(count[-1]) + 1):
+        rows = np.nonzero(count == step)[0]
+        assert np.ptp(origin[rows]) == 0.0, step  # integrated with derivative 0: bit-exact between impacts
+        assert phase[rows[0]] == pytest.approx(0.0, abs=1e-12), step  # reset to the hip's x at the step's start
 
 
 def test_energy_is_conserved_without_control(biped_fmu: Path) -> None:
@@ -200,6 +247,7 @@ def test_subject_defaults_give_way_to_set_values(biped_fmu: Path) -> None:
     ({"human.theta_swk.a3": 0.0}, "width must not be 0"),
     ({"q_swk": 0.4}, "below the ground"),
     ({"prosthesis.enabled": False, "init.domain": 2}, "needs prosthesis.enabled"),
+    ({"phase_origin": 0.1}, "phase_origin is calculated"),
 ])
 def test_bad_input_is_refused_at_initialization(biped_fmu: Path, values: dict, expected: str) -> None:
     driver = FmuDriver(biped_fmu, "CoSimulation")

@@ -1,12 +1,15 @@
 /* FMI hooks of the hybrid biped (Sinnet, Zhao & Ames 2011; docs/biped.md).
  *
- * Model Exchange: the states are the shape coordinates and their rates; two event indicators:
+ * Model Exchange: the states are the shape coordinates, their rates and the phase origin phase_origin (the hip's
+ * x relative to the stance foot at the step's start: derivative 0, set at initialization and reset at each impact,
+ * a state so that a perturbation of the continuous states also moves the origin of the phase); two event
+ * indicators:
  *   0  the guard: the swing foot's height h(q) plus GUARD_SLOPE times how far the foot still is behind the point
  *      guard.arm_distance ahead of the stance foot (nothing once it is past): h = 0 with dh/dt < 0 (eq. 3) where
  *      a step can end; a foot brushing the ground behind that point, or the old stance foot just after an
  *      impact, is no step (one indicator and one event per step, not a separate arming event);
  *   1  the hip height above fall.hip_height: a fall.
- * The event update applies the reset map (impact and relabelling, eq. 6-7) with
+ * The event update applies the reset map (impact and relabelling, eq. 6-7, and the new phase origin) with
  * valuesOfContinuousStatesChanged, switches the domain (HU <-> PR with the prosthesis), and reports falls;
  * fall.step_timeout after the last impact is a time event.
  * Co-Simulation: fmu_common/me_cvode.c integrates the same hooks with CVODE. */
@@ -43,7 +46,6 @@ static void write_outputs(FmuInstance *inst) {
     double x0 = m->stance_foot_x;
     R(phase) = e->phase;
     R(phase_rate) = e->phase_rate;
-    R(phase_origin) = m->hip_start;
     R(prosthesis_knee_angle) = inst->s.r[STATE_VR[joint]];
     R(prosthesis_knee_velocity) = inst->s.r[STATE_VR[4 + joint]];
     R(prosthesis_knee_torque) = e->prosthesis_torque;
@@ -83,7 +85,8 @@ fmi2Status model_evaluate(FmuInstance *inst) {
         return fmi2OK;
     }
     load_state(inst, q, qd);
-    if (biped_evaluate(&m->config, m->domain, m->hip_start, m->blend, q, qd, R(knee_torque_cmd), &m->eval, &message) != 0)
+    if (biped_evaluate(&m->config, m->domain, R(phase_origin), m->blend, q, qd, R(knee_torque_cmd), &m->eval,
+                       &message) != 0)
         return fmu_error(inst, "t = %.6f s: %s (q0 %g, q_stk %g, q_hip %g, q_swk %g)", inst->s.time, message, q[0],
                          q[1], q[2], q[3]);
     for (k = 0; k < 4; k++) {
@@ -92,6 +95,7 @@ fmi2Status model_evaluate(FmuInstance *inst) {
         inst->s.r[fmu_derivative_vr[k]] = qd[k];
         inst->s.r[fmu_derivative_vr[4 + k]] = m->eval.qdd[k];
     }
+    R(der_phase_origin_) = 0.0;
     write_outputs(inst);
     return fmi2OK;
 }
@@ -109,6 +113,10 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
     double q[4], qd[4];
     int k;
     memset(m, 0, sizeof *m);
+    if (fmu_real_was_set(inst, VR_phase_origin))
+        return fmu_error(inst, "fmi2ExitInitializationMode: phase_origin is calculated here (the hip's x relative to "
+                         "the stance foot in the initial state) and cannot be set before; after initialization, "
+                         "fmi2SetContinuousStates sets it");
     subject_default(inst, VR_hip_mass, subject->hip_mass);
     subject_default(inst, VR_thigh_mass, subject->thigh_mass);
     subject_default(inst, VR_calf_mass, subject->calf_mass);
@@ -148,8 +156,8 @@ fmi2Status model_exit_initialization(FmuInstance *inst) {
                                  "ground (q0 %g, q_stk %g, q_hip %g, q_swk %g)", point[k],
                                  -1000.0 * m->eval.points[2 * k + 1], q[0], q[1], q[2], q[3]);
     }
-    m->hip_start = m->eval.points[2];
-    biped_blend_offsets_at(c, m->hip_start, q, qd, m->blend);
+    R(phase_origin) = m->eval.points[2];
+    biped_blend_offsets_at(c, R(phase_origin), q, qd, m->blend);
     me_cvode_forget(inst);
     return model_evaluate(inst);
 }
@@ -206,8 +214,8 @@ fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
         m->last_impact_time = inst->s.time;
         if (m->config.prosthesis_enabled) m->domain = m->domain == BIPED_HU ? BIPED_PR : BIPED_HU;
         biped_kinematics_at(&m->config, q_plus, qd_plus, &m->eval);
-        m->hip_start = m->eval.points[2];
-        biped_blend_offsets_at(&m->config, m->hip_start, q_plus, qd_plus, m->blend);
+        R(phase_origin) = m->eval.points[2];
+        biped_blend_offsets_at(&m->config, R(phase_origin), q_plus, qd_plus, m->blend);
         info->valuesOfContinuousStatesChanged = fmi2True;
         fmu_log(inst, fmi2OK, "logEvents", "t = %.6f s: impact %d, step %.4f m in %.4f s, now %s", inst->s.time,
                 m->step_count, length, m->step_time, m->domain == BIPED_HU ? "HU" : "PR");

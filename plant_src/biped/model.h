@@ -1,4 +1,5 @@
-/* The hybrid biped: its internal state (plain data, part of every FMU state). */
+/* The hybrid biped: its internal state (plain data, part of every FMU state). The phase origin is not here: it is
+ * the continuous state phase_origin (model.yaml), so that fmi2SetContinuousStates sets all the flow depends on. */
 #ifndef BIPED_MODEL_H
 #define BIPED_MODEL_H
 
@@ -11,7 +12,6 @@ typedef struct ModelState {
     int domain;               /* BIPED_HU or BIPED_PR */
     int step_count;
     int fallen, fall_cause;
-    double hip_start;         /* phase origin: hip x relative to the stance foot at the step's start */
     double blend[BIPED_N_BLEND]; /* the output offsets at the step's start (faded over human.blend_phase) */
     double stance_foot_x;
     double last_impact_time;

@@ -21,8 +21,10 @@ enumerations:
     - {name: hip_low, value: 1, description: the hip sank below fall.hip_height}
     - {name: no_impact, value: 2, description: no impact for fall.step_timeout}
 variables:
-  # continuous states (the paper's shape coordinates; docs/biped.md has their origins and signs). Left at
-  # their start values, they take the subject's Fig. 5(a) fixed point (P with the prosthesis, H without).
+  # continuous states: the paper's shape coordinates and their rates (docs/biped.md has their origins and
+  # signs; left at their start values, they take the subject's Fig. 5(a) fixed point, P with the prosthesis,
+  # H without), then the phase origin (constant between impacts, reset at each; a state so that
+  # fmi2SetContinuousStates sets everything the flow depends on).
   - {name: q0, causality: output, unit: rad, start: -0.366, initial: exact, description: "stance calf angle from the vertical, positive with the knee ahead of the foot (start: H1)"}
   - {name: der(q0), causality: local, unit: rad/s, derivative: q0, description: derivative of q0}
   - {name: q_stk, causality: output, unit: rad, start: -0.006, initial: exact, description: "stance knee angle, 0 straight, negative in flexion (start: H1)"}
@@ -39,6 +41,8 @@ variables:
   - {name: der(qd_hip), causality: local, unit: rad/s2, derivative: qd_hip, description: derivative of qd_hip}
   - {name: qd_swk, causality: output, unit: rad/s, start: -0.654, initial: exact, description: "rate of q_swk (start: H1)"}
   - {name: der(qd_swk), causality: local, unit: rad/s2, derivative: qd_swk, description: derivative of qd_swk}
+  - {name: phase_origin, causality: output, unit: m, initial: calculated, description: "hip x relative to the stance foot at the step's start (the origin of phase): a state with derivative 0, set at initialization and reset at each impact from the state there"}
+  - {name: der(phase_origin), causality: local, unit: m/s, derivative: phase_origin, description: "derivative of phase_origin: 0 (it changes only at impacts)"}
   # input
   - {name: knee_torque_cmd, causality: input, unit: N.m, start: 0,
      description: "prosthetic knee torque command (prosthesis.control = 1), acting on the prosthetic knee's angle (positive extends)"}
@@ -49,7 +53,6 @@ variables:
   - {name: fall_cause, type: Enumeration, declared_type: FallCause, causality: output, variability: discrete, description: "why fallen is true, the first cause"}
   - {name: phase, causality: output, unit: s, description: "phase variable sigma = (hip x - hip x at the step's start) / vbar (eq. 9), the human functions' time"}
   - {name: phase_rate, causality: output, unit: "1", description: d(phase)/dt}
-  - {name: phase_origin, causality: output, variability: discrete, unit: m, description: "hip x relative to the stance foot at the step's start (the origin of phase)"}
   - {name: prosthesis_knee_angle, causality: output, unit: rad, description: "the prosthetic knee's angle (q_swk in HU, q_stk in PR; negative in flexion)"}
   - {name: prosthesis_knee_velocity, causality: output, unit: rad/s, description: its rate}
   - {name: prosthesis_knee_torque, causality: output, unit: N.m, description: torque applied at the prosthetic knee}
@@ -128,4 +131,4 @@ variables:
   - {name: fall.step_timeout, causality: parameter, variability: fixed, unit: s, start: 2, min: 0, description: "a fall: no impact for this long (0: never)"}
   - {name: stop_on_fall, type: Boolean, causality: parameter, variability: fixed, start: true, description: "a fall ends the simulation (terminateSimulation; Co-Simulation: fmi2Discard at the fall time)"}
   - {name: cs.rel_tol, causality: parameter, variability: fixed, start: 1.0e-8, min: 1.0e-14, max: 0.1, description: "Co-Simulation: CVODE's relative tolerance (fmi2SetupExperiment's tolerance, when given, replaces it)"}
-  - {name: cs.abs_tol, causality: parameter, variability: fixed, start: 1.0e-8, min: 1.0e-14, max: 0.1, description: "Co-Simulation: CVODE's absolute tolerance (rad, rad/s)"}
+  - {name: cs.abs_tol, causality: parameter, variability: fixed, start: 1.0e-8, min: 1.0e-14, max: 0.1, description: "Co-Simulation: CVODE's absolute tolerance (rad, rad/s; m for phase_origin)"}
