@@ -1,7 +1,7 @@
-"""Command line: ``python -m orchestrator run | sweep | validate | info``.
+"""Command line: ``python -m orchestrator run | sweep | orbit | validate | info``.
 
-Exit codes: 0 completed (run, every variant of a sweep) or valid (validate); 1 the run (a variant) fell or
-failed; 2 a user mistake (scenario, FMU file, arguments), printed as one message without a traceback.
+Exit codes: 0 completed (run, every variant of a sweep), valid (validate) or a verdict (orbit: stable or
+unstable); 1 the run (a variant) fell or failed, or orbit found no fixed point; 2 a user mistake (scenario, FMU file, arguments), printed as one message without a traceback.
 """
 
 from __future__ import annotations
@@ -24,7 +24,10 @@ def _parser() -> argparse.ArgumentParser:
     sweep = commands.add_parser("sweep", help="run a scenario for every combination of values (--vary), in "
                                 "parallel, and tabulate status and gait metrics in sweep.csv")
     validate = commands.add_parser("validate", help="check a scenario, its wiring and that its FMUs load and instantiate, without running")
-    for sub in (run, sweep, validate):
+    orbit = commands.add_parser("orbit", help="find the scenario's periodic orbit (its orbit: block): the Poincaré "
+                                "map's fixed point, its eigenvalues and the stability verdict, into orbit.json and "
+                                "orbit.png")
+    for sub in (run, sweep, orbit, validate):
         sub.add_argument("scenario", type=Path)
         sub.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                          help="override a scenario value (dotted key), e.g. stop_time=20")
@@ -43,6 +46,11 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--report", action="store_true", help="also draw every variant's report.png")
     sweep.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                        help="a variant still running after this wall time is a hang: killed and failed")
+    orbit.add_argument("--out", type=Path, default=None,
+                       help="results folder (default results/<scenario name>_orbit)")
+    orbit.add_argument("--basin", type=int, default=0, metavar="N",
+                       help="also run N perturbations of growing size from the fixed point (seeded by the "
+                       "scenario's seed) and report the largest that returns")
     info = commands.add_parser("info", help="list an FMU's ports with causality, type, unit and default")
     info.add_argument("fmu", type=Path)
     return parser
@@ -99,6 +107,33 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"sweep: {len(rows)} of {result.total} variants, {counts['completed']} completed, {counts['fell']} fell, "
           f"{counts['failed']} failed{stopped}; table in {result.folder / TABLE}")
     return 0 if counts["completed"] == result.total else 1
+
+
+def _orbit(args: argparse.Namespace) -> int:
+    from orchestrator.orbit_run import analyse
+
+    if args.basin < 0:
+        raise UserError(f"--basin {args.basin}: expected a number of perturbations >= 0")
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        summary = analyse(args.scenario, args.out, args.sets, args.controllers, args.basin,
+                          progress=lambda text: print(text, file=sys.stderr))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    out = args.out if args.out is not None else Path("results") / f"{summary['scenario']}_orbit"
+    radius = summary["spectral_radius"]
+    print(f"{summary['verdict']}: {summary['scenario']}" + (f", spectral radius {radius:.4g}" if radius is not None
+                                                            else "") + f"; results in {out}")
+    if summary["why"]:
+        print(f"  {summary['why']}")
+    if summary["fixed_point"]:
+        print("  fixed point: " + ", ".join(f"{n} {v:.6g}" for n, v in summary["fixed_point"].items()))
+        print("  multipliers: " + ", ".join(f"{complex(re, im):.4g}" if im else f"{re:.4g}"
+                                            for re, im in summary["eigenvalues"]))
+    if summary.get("basin"):
+        print(f"  basin: every perturbation up to {summary['basin']['radius']:.3g} (scaled) returned within "
+              f"{summary['basin']['periods']} periods")
+    return 0 if summary["verdict"] in ("stable", "unstable") else 1
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -182,6 +217,8 @@ def main(argv: list[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "validate":
             return _validate(args)
+        if args.command == "orbit":
+            return _orbit(args)
         return _info(args)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)

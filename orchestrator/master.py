@@ -144,6 +144,11 @@ class Master:
         self._where: tuple[str, float | None, str] = ("initialization", None, "")
         self.plant_logbook: LogBook | None = None
         self.fall_time: float | None = None  # set at an event row when the plant falls there
+        # the Poincaré section (orchestrator.orbit): called after each plant event, true where the grid stops
+        self.section: Callable[[], bool] | None = None
+        self._section_hit = False
+        self._at: list[Any] = [plan.scenario.start_time, 0]  # [t, k]: where the grid stands
+        self._started = wallclock.perf_counter()
 
     @property
     def where(self) -> str:
@@ -363,59 +368,115 @@ class Master:
     # ---- the run ----------------------------------------------------------------------------------------------
     def run(self) -> RunResult:
         started = wallclock.perf_counter()
-        scenario, plan = self.scenario, self.plan
-        t0, h = scenario.start_time, plan.base_step
-        t = t0
-        k = 0
+        self._started = started
         status, reason, fall_time = "completed", "", None
+        at = self._at
         collecting = gc.isenabled()
         gc.disable()
         try:
-            self._build()
-            self._initialize()
-            assert self.plant is not None
-            # the loop's callables, looked up once (reading the plant: Block.fast_read, _read_plant without its frame)
-            read_plant, sense, step_controllers = self.plant_reader.fast_read, self._sense, self._step_controllers
-            set_plant_inputs, row, advance, event_row = self._set_plant_inputs, self._row, self.plant.advance, \
-                self._event_row
-            progress, n_steps, stop_on_fall = self.progress, plan.n_steps, scenario.stop_on_fall
-            fall_values, fall_index = self._fall_flag if self._fall_flag is not None else ((0,), 0)
+            self.start()
             loop = csloop.build(self) if isinstance(self.plant, CsPlant) else None
             if loop is not None:  # the same loop in C
-                at = [t, k]
-                try:
-                    status, reason, fall_time = self._run_in_c(loop, at, started)
-                finally:
-                    t, k = at
-            while loop is None:
-                t = t0 + k * h
-                self._where = ("plant at t = ", t, " s")
-                read_plant()
-                if fall_values[fall_index] and status != "fell":  # _fallen(), without its frame
-                    status = "fell"
-                    fall_time, reason = self._fell(t)
-                    if stop_on_fall:
-                        row(t)
-                        break
-                if k == n_steps:
+                status, reason, fall_time = self._run_in_c(loop, at, started)
+            else:
+                status, reason, fall_time = self.grid(0)
+        except Exception as exc:
+            status, reason, fall_time = self.failure(exc)
+        except KeyboardInterrupt as exc:
+            status, reason, fall_time = self.failure(exc)
+        finally:
+            if collecting:
+                gc.enable()
+            self._shutdown()
+        events = self.plant.events if self.plant is not None else []
+        t, k = at
+        return RunResult(status, reason, t, fall_time, wallclock.perf_counter() - started, events, k)
+
+    def start(self) -> None:
+        """Builds and initializes every FMU: the master stands at the first communication point."""
+        self._build()
+        self._initialize()
+
+    def grid(self, k: int, resume: bool = False, until: int | None = None) -> tuple[str, str, float | None]:
+        """The communication grid from step k to the end (``until``: stop before step ``until``, status
+        "limit"), a fall (with stop_on_fall) or, when ``section`` is set, the plant event where it returns true
+        (status "section": the plant stands at that event inside step k, ``at`` = [event time, k]).
+        ``resume``: step k was interrupted at such an event and goes on from there. Returns (status, reason,
+        fall time); FMU failures raise (``failure`` turns them into the run's status)."""
+        scenario, plan = self.scenario, self.plan
+        assert self.plant is not None
+        t0, h = scenario.start_time, plan.base_step
+        at = self._at
+        status, reason, fall_time = "completed", "", None
+        # the loop's callables, looked up once (reading the plant: Block.fast_read, _read_plant without its frame)
+        read_plant, sense, step_controllers = self.plant_reader.fast_read, self._sense, self._step_controllers
+        set_plant_inputs, row, advance, event_row = self._set_plant_inputs, self._row, self.plant.advance, \
+            self._event_row
+        progress, n_steps, stop_on_fall = self.progress, plan.n_steps, scenario.stop_on_fall
+        if until is not None and until < n_steps:
+            n_steps = until
+            status = "limit"
+        fall_values, fall_index = self._fall_flag if self._fall_flag is not None else ((0,), 0)
+        section, plant = self.section, self.plant
+        if resume:
+            at[:] = [plant.time, k]
+            self._where = ("plant integration from t = ", plant.time, " s")
+            advance(t0 + (k + 1) * h, event_row)
+            if section is not None and self._at_section(k):
+                return "section", "", None
+            k += 1
+        while True:
+            t = t0 + k * h
+            at[0] = t
+            at[1] = k
+            self._where = ("plant at t = ", t, " s")
+            read_plant()
+            if fall_values[fall_index] and status != "fell":  # _fallen(), without its frame
+                status = "fell"
+                fall_time, reason = self._fell(t)
+                if stop_on_fall:
                     row(t)
                     break
-                sense(t)
-                step_controllers(k, t)
-                self._where = ("plant inputs at t = ", t, " s")
-                if set_plant_inputs(t):  # unchanged inputs: the values read stand
-                    read_plant()
+            if k == n_steps:
                 row(t)
-                self._where = ("plant integration from t = ", t, " s")
-                advance(t0 + (k + 1) * h, event_row)
-                k += 1
-                if progress is not None and k % 20 == 0:
-                    progress(t0 + k * h, scenario.stop_time, wallclock.perf_counter() - started)
-        except FMICallException as exc:
-            status = "failed"
-            reason = self._fmi_reason(exc)
-            self._last_row(t)
-        except PlantStop as exc:
+                break
+            sense(t)
+            step_controllers(k, t)
+            self._where = ("plant inputs at t = ", t, " s")
+            if set_plant_inputs(t):  # unchanged inputs: the values read stand
+                read_plant()
+            row(t)
+            self._where = ("plant integration from t = ", t, " s")
+            advance(t0 + (k + 1) * h, event_row)
+            if section is not None and self._at_section(k):
+                return "section", "", None
+            k += 1
+            if progress is not None and k % 20 == 0:
+                progress(t0 + k * h, scenario.stop_time, wallclock.perf_counter() - self._started)
+        return status, reason, fall_time
+
+    def _at_section(self, k: int) -> bool:
+        """After step k's integration: whether it stopped at the section (inside the step, or an event on the
+        step's end, which the integration does not report: the section's output is read there)."""
+        assert self.plant is not None and self.section is not None
+        if self._section_hit:
+            self._section_hit = False
+            self._at[:] = [self.plant.time, k]
+            return True
+        self._read_plant()
+        if self.section():
+            self._at[:] = [self.plant.time, k]
+            return True
+        return False
+
+    def failure(self, exc: BaseException) -> tuple[str, str, float | None]:
+        """What an exception out of the grid means for the run: (status, reason, fall time), with one last row
+        at the time it happened."""
+        t = self._at[0]
+        fall_time = None
+        if isinstance(exc, FMICallException):
+            status, reason = "failed", self._fmi_reason(exc)
+        elif isinstance(exc, PlantStop):
             self._safe_read()
             if self._fallen():
                 status, fall_time = "fell", exc.time
@@ -423,27 +484,20 @@ class Master:
             else:
                 status, reason = "failed", exc.reason
             self._last_row(exc.time, also_at_last_time=status == "fell")
-            t = exc.time
-        except RuntimeError as exc:  # CVODE
+            self._at[0] = exc.time
+            return status, reason, fall_time
+        elif isinstance(exc, RuntimeError):  # CVODE
             status, reason = "failed", f"{self.where}: {exc}"
-            self._last_row(t)
-        except KeyboardInterrupt as exc:
+        elif isinstance(exc, KeyboardInterrupt):
             how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted by the user"
             status, reason = "failed", f"{how} at t = {t:.6g} s"
-            self._last_row(t)
-        except UserError as exc:  # e.g. an FMU binary that cannot be loaded
+        elif isinstance(exc, UserError):  # e.g. an FMU binary that cannot be loaded
             status, reason = "failed", str(exc)
-            self._last_row(t)
-        except Exception as exc:  # a bug of ours: keep the results and say where, with the traceback on stderr
-            traceback.print_exc()
+        else:  # a bug of ours: keep the results and say where, with the traceback on stderr
+            traceback.print_exception(exc)
             status, reason = "failed", f"{self.where}: internal error {type(exc).__name__}: {exc}"
-            self._last_row(t)
-        finally:
-            if collecting:
-                gc.enable()
-            self._shutdown()
-        events = self.plant.events if self.plant is not None else []
-        return RunResult(status, reason, t, fall_time, wallclock.perf_counter() - started, events, k)
+        self._last_row(t)
+        return status, reason, fall_time
 
     def _run_in_c(self, loop: csloop.CsLoop, at: list[Any], started: float) -> tuple[str, str, float | None]:
         """The loop of ``run`` in C (``orchestrator.csloop``), from its first step; ``at`` follows [t, k]. C
@@ -480,14 +534,19 @@ class Master:
                 raise self.plant.discarded()
             raise loop.failure(k, which, failed)
 
-    def _event_row(self, t: float) -> None:
+    def _event_row(self, t: float) -> bool:
         """At an event inside an interval: a fall that starts there is timed there, and (record_events) a row
-        with the plant's values after the event iteration."""
+        with the plant's values after the event iteration. Returns whether the plant stops there (the
+        section's event)."""
         self._read_plant()
         if self.fall_time is None and self._fallen():
             self.fall_time = t
         if self.scenario.record_events:
             self._row(t)
+        if self.section is not None and self.section():
+            self._section_hit = True
+            return True
+        return False
 
     def _fmi_reason(self, exc: FMICallException) -> str:
         label = STATUS_LABELS.get(exc.status, f"status {exc.status}")

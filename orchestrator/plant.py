@@ -242,7 +242,16 @@ class MePlant(_PlantBase):
         self.time = start
         self._event_iteration()
         fmu.enterContinuousTimeMode()
-        self.solver = _make_solver(self.nx, self.nz, self.calls, start, max_step or math.inf, tolerance)
+        self._solver_settings = (max_step or math.inf, tolerance)
+        self.restart_integrator()
+
+    def restart_integrator(self) -> None:
+        """A new integrator from the FMU's states at ``self.time``, with nothing kept from before (no Newton
+        matrix): after initialization, and where a saved state is restored (``orchestrator.master_state``)."""
+        self.solver = None  # the old one (and its C pass) freed first
+        self._native = None
+        max_step, tolerance = self._solver_settings
+        self.solver = _make_solver(self.nx, self.nz, self.calls, self.time, max_step, tolerance)
         native_pass = getattr(self.solver, "native_pass", None)
         self._native = native_pass(self.needs_completed_step, self._z, self.z_prev) if native_pass else None
         self._restarted()
@@ -268,7 +277,8 @@ class MePlant(_PlantBase):
                 break
         self.next_time_event = float(next_time) if defined else None
 
-    def _handle_event(self, kinds: list[str], on_event: Callable[[float], None] | None = None) -> None:
+    def _handle_event(self, kinds: list[str], on_event: Callable[[float], bool | None] | None = None) -> bool:
+        """The event iteration at ``self.time``; returns what ``on_event`` returned (true: stop there)."""
         self.instance.enterEventMode()
         self._event_iteration()
         self.instance.enterContinuousTimeMode()
@@ -276,8 +286,7 @@ class MePlant(_PlantBase):
             self.events.append(Event(self.time, kind))
         self.solver.reset(self.time)
         self._restarted()
-        if on_event is not None:
-            on_event(self.time)
+        return bool(on_event(self.time)) if on_event is not None else False
 
     def _apply_inputs(self, changed: list[int], values: list[Any]) -> None:
         """The inputs held over the next interval: a changed discrete one is set in Event Mode, changed continuous
@@ -339,10 +348,11 @@ class MePlant(_PlantBase):
                 kinds.append("state")
         return kinds
 
-    def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
+    def advance(self, t_next: float, on_event: Callable[[float], bool | None] | None = None) -> list[Event]:
         """Integrates to exactly ``t_next``, handling every event on the way (and one that lands on t_next);
-        ``on_event(t)`` is called after each event strictly inside the interval. A pass that integrates runs in
-        C when the solver offers it (``DirectCvode.native_pass``)."""
+        ``on_event(t)`` is called after each event strictly inside the interval, and when it returns true the
+        plant stops there (``self.time`` < t_next; a later ``advance`` goes on from there). A pass that
+        integrates runs in C when the solver offers it (``DirectCvode.native_pass``)."""
         first = len(self.events)
         count = 0
         calls = self.calls
@@ -369,7 +379,8 @@ class MePlant(_PlantBase):
             else:
                 kinds = self._pass(target, t_next, time_event)
             if kinds:
-                self._handle_event(kinds, on_event if not _close(self.time, t_next) else None)
+                if self._handle_event(kinds, on_event if not _close(self.time, t_next) else None):
+                    return self.events[first:]
                 count += 1
                 if count > MAX_EVENTS_PER_INTERVAL:
                     raise PlantStop("failed", f"more than {MAX_EVENTS_PER_INTERVAL} events before t = {t_next} s "
@@ -411,7 +422,7 @@ class CsPlant(_PlantBase):
         assert self._setter is not None
         self._setter.set(changed, values)
 
-    def advance(self, t_next: float, on_event: Callable[[float], None] | None = None) -> list[Event]:
+    def advance(self, t_next: float, on_event: Callable[[float], bool | None] | None = None) -> list[Event]:
         try:
             if self._step_calls is not None:  # the direct call, as SlaveCalls.do_step makes it
                 step = self._step_view

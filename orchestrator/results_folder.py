@@ -39,8 +39,8 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
-def claim(folder: Path) -> Claim:
-    """Makes and locks ``folder`` for a run, and removes an older run's files from it."""
+def claim(folder: Path, files: tuple[str, ...] = RUN_FILES) -> Claim:
+    """Makes and locks ``folder`` for a run, and removes an older run's ``files`` from it."""
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder}: is a file, not a results folder (give --out a folder)")
     try:
@@ -61,7 +61,7 @@ def claim(folder: Path) -> Claim:
         handle.truncate()
         handle.write(f"{os.getpid()}\n")
         handle.flush()
-        for name in RUN_FILES:
+        for name in files:
             (folder / name).unlink(missing_ok=True)
     except OSError as exc:
         handle.close()

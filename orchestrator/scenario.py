@@ -146,6 +146,23 @@ CONNECTION: tuple = ("record", {
     "conversion": (("record", {"gain": (NUMBER, False, 1.0), "offset": (NUMBER, False, 0.0)}), False, None),
 })
 
+# The Poincaré section and the fixed-point search of ``python -m orchestrator orbit`` (docs/orbit.md).
+ORBIT: tuple = ("record", {
+    "section": (("record", {
+        "output": (STRING, True, None),  # a plant output
+        "equals": (NUMBER, False, None),  # the section: the output becomes this value; without it: it changes
+    }), True, None),
+    "states": (("list", STRING), True, None),  # the plant's continuous states that span the map
+    "period": (POSITIVE_INT, False, 1),  # section crossings per period
+    "constraints": (COUNT, False, 1),  # functions of those states the section fixes (removed by the reduction)
+    "settle": (COUNT, False, 10),  # periods walked from the scenario's start before the search
+    "max_period_time": (POSITIVE, False, 10.0),  # s: no crossing within it is an error
+    "tolerance": (POSITIVE, False, 1e-9),  # Newton stops at this residual (max over states of |P(x) - x| / scale)
+    "max_iterations": (POSITIVE_INT, False, 20),
+    "perturbation": (POSITIVE, False, 1e-6),  # relative finite-difference step (times the state's scale)
+    "basin_periods": (POSITIVE_INT, False, 30),  # --basin: periods a perturbed start has to return
+})
+
 SCHEMA: tuple = ("record", {
     "name": (STRING, False, None),
     "description": (_leaf(lambda v: isinstance(v, str), "a string"), False, ""),
@@ -176,6 +193,7 @@ SCHEMA: tuple = ("record", {
         "contact_threshold": (POSITIVE, False, 20.0),
         "skip_strides": (COUNT, False, 2),
     }), False, {}),
+    "orbit": (ORBIT, False, None),
 })
 
 
@@ -312,6 +330,7 @@ class Scenario:
     # that the wiring can compare the swap with the scenario's default wiring
     original_fmus: dict[str, Path | None] = field(default_factory=dict)
     strict: bool = False  # wiring warnings that may hide a mistake (a unit against no unit) are errors
+    orbit: dict[str, Value] | None = None  # the orbit: block (orchestrator.orbit), None without one
 
 
 def number_text(value: float) -> str:
@@ -413,7 +432,7 @@ def build(file: str, data: dict[str, Value], base: Path) -> Scenario:
         sensors=checked["sensors"], intent=intent, start_time=checked["start_time"],
         stop_time=checked["stop_time"], step=checked["step"], seed=checked["seed"], record=checked["record"],
         record_events=checked["record_events"], stop_on_fall=checked["stop_on_fall"], report=checked["report"],
-        metrics=checked["metrics"], strict=checked["strict"])
+        metrics=checked["metrics"], strict=checked["strict"], orbit=checked["orbit"])
 
 
 # ---- loading and overrides -----------------------------------------------------------------------------------

@@ -1,0 +1,97 @@
+"""``python -m orchestrator orbit``: the orbit analysis of a scenario into ``orbit.json`` and ``orbit.png``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from orchestrator.errors import ScenarioError
+from orchestrator.orbit import OrbitResult, find_orbit
+from orchestrator.orbit_map import SectionMap
+from orchestrator.results_folder import claim, write_atomic
+from orchestrator.runner import cleanup, prepare
+from orchestrator.scenario import Scenario, load, resolved_yaml
+
+ORBIT_FILES = ("orbit.json", "orbit.png", "scenario.yaml")
+HORIZON = 1.0e4  # s: the analysis walks from the scenario's start as far as it needs, not to stop_time
+
+
+def _pairs(values: np.ndarray) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in values]
+
+
+def orbit_summary(scenario: Scenario, result: OrbitResult) -> dict[str, Any]:
+    """orbit.json's content."""
+    spec = scenario.orbit or {}
+    fixed = result.fixed_point
+    return {
+        "scenario": scenario.name,
+        "scenario_file": str(Path(scenario.file).resolve()),
+        "verdict": result.verdict,
+        "stable": result.verdict == "stable" if result.verdict != "no fixed point found" else None,
+        "why": result.why,
+        "fixed_point": {n: float(v) for n, v in zip(result.names, fixed)} if fixed is not None else None,
+        "eigenvalues": _pairs(result.eigenvalues),
+        "spectral_radius": result.spectral_radius,
+        "residual": result.residual if np.isfinite(result.residual) else None,
+        "residual_floor": result.residual_floor,
+        "converged": result.converged,
+        "approximate": result.approximate,
+        "iterations": result.iterations,
+        "newton": result.newton,
+        "section": {"output": spec["section"]["output"], "equals": spec["section"]["equals"],
+                    "states": result.names, "constraints": spec["constraints"]},
+        "period_steps": spec["period"],
+        "period_time": result.period_time,
+        "step_time": result.period_time / spec["period"] if result.period_time is not None else None,
+        "grid_phase": result.grid_phase,
+        "scale": {n: float(v) for n, v in zip(result.names, result.scale)},
+        "perturbation": spec["perturbation"],
+        "perturbation_sweep": result.sweep,
+        "removed_singular_values": result.removed_singular_values,
+        "all_eigenvalues": _pairs(result.all_eigenvalues),
+        "basin": result.basin,
+        "failed_state": result.failed_state,
+        "map_evaluations": result.evaluations,
+        "wall_time": round(result.wall_time, 4),
+    }
+
+
+def analyse(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,
+            controllers: list[str] | None = None, basin: int = 0,
+            progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Loads the scenario, runs the analysis, writes orbit.json, orbit.png and scenario.yaml; returns the
+    summary. User mistakes raise UserError (ScenarioError for the orbit: block)."""
+    scenario = load(path, sets, controllers)
+    if scenario.orbit is None:
+        raise ScenarioError(scenario.file, "orbit", "missing: the scenario names no Poincaré section",
+                            "an orbit: block with section, states and period (docs/orbit.md)")
+    scenario.stop_time = max(scenario.stop_time, scenario.start_time + HORIZON)
+    target = Path(out_dir) if out_dir is not None else Path("results") / f"{scenario.name}_orbit"
+    plan = prepare(scenario)
+    try:
+        folder = claim(target, ORBIT_FILES)
+        try:
+            write_atomic(target / "scenario.yaml", resolved_yaml(scenario))
+            smap = SectionMap(plan, scenario.orbit)
+            try:
+                result = find_orbit(smap, progress, basin_trials=basin, seed=scenario.seed)
+            finally:
+                smap.close()
+            summary = orbit_summary(scenario, result)
+            write_atomic(target / "orbit.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+            try:
+                from orchestrator.orbit_report import write_orbit_report
+
+                write_orbit_report(target / "orbit.png", scenario.name, result)
+            except Exception as exc:  # the report must not hide the analysis
+                summary["report_error"] = f"{type(exc).__name__}: {exc}"
+                write_atomic(target / "orbit.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        finally:
+            folder.release()
+    finally:
+        cleanup(plan)
+    return summary
