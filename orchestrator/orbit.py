@@ -14,9 +14,11 @@
   orbit's multipliers. The m singular values left out are reported (they are ~0 when m is right).
 - **Verdict.** stable when Newton converged and every multiplier has modulus below 1; unstable when one is
   above; no fixed point found when Newton stopped above the tolerance, with why. Where sampling leaves a
-  residual floor (a sampled controller: the event falls elsewhere between samples each step), Newton
-  converging to the floor's level counts as converged (``why`` says so); a residual above it but below
-  APPROXIMATE_LIMIT gives the verdict with ``approximate`` true.
+  residual floor: Newton stalls there, no step lowers the residual. Stalling below FLOOR_LIMIT (what the
+  integration tolerance leaves) counts as converged; a sampled controller leaves more (the event falls
+  elsewhere between samples each step), and stalling below APPROXIMATE_LIMIT gives the verdict with
+  ``approximate`` true. ``spread`` says how far the crossings of SPREAD_PERIODS periods walked from the point
+  stray from it.
 """
 
 from __future__ import annotations
@@ -32,12 +34,12 @@ import numpy as np
 from orchestrator.orbit_map import Crossing, NoOrbit, Saved, SectionMap
 
 SWEEP_FACTORS = (100.0, 10.0, 1.0, 0.1, 0.01)  # the perturbation step-size sweep, times ``perturbation``
-APPROXIMATE_LIMIT = 1e-3  # a residual below this (scaled) is an approximate fixed point when Newton stalls
-FLOOR_FACTOR = 2.0  # a residual within this many residual floors counts as converged
-FLOOR_PERIODS = 10  # periods walked from the fixed point to measure the residual floor
+FLOOR_LIMIT = 1e-6  # Newton stalled at a residual below this (scaled): converged to the integration's floor
+APPROXIMATE_LIMIT = 1e-2  # above FLOOR_LIMIT, below this: an approximate fixed point (a sampled controller's floor)
+SPREAD_PERIODS = 10  # periods walked from the fixed point: how far its crossings stray from it
 BASIN_SIZES = (1e-3, 0.3)  # the basin check's smallest and largest perturbation (scaled units)
 BASIN_RETURN = 1e-3  # a perturbed start has returned when its deviation is below this (scaled) ...
-BASIN_RETURN_FLOOR_FACTOR = 10.0  # ... or below this many residual floors
+BASIN_RETURN_SPREAD_FACTOR = 10.0  # ... or below this many times the fixed point's own spread
 
 
 @dataclass
@@ -64,7 +66,8 @@ class OrbitResult:
     newton: list[dict[str, Any]] = field(default_factory=list)
     period_time: float | None = None
     grid_phase: float | None = None
-    residual_floor: float | None = None
+    residual_floor: float | None = None  # where Newton stalled: no step lowered the residual further
+    spread: float | None = None  # the largest distance of the crossings of SPREAD_PERIODS periods from the point
     basin: dict[str, Any] | None = None
     evaluations: int = 0
     wall_time: float = 0.0
@@ -129,11 +132,7 @@ def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, 
         result.period_time = crossing.time - saved.crossing.time
         result.grid_phase = crossing.grid_phase
         _multipliers(smap, saved, x, scale, result)
-        result.residual_floor = _floor(smap, saved, x, scale)
-        if not result.converged and result.residual <= FLOOR_FACTOR * result.residual_floor:
-            result.converged = True  # as close as the integration (and sampling) let any point be
-            result.why = (f"converged to the residual floor: |P(x) - x| = {result.residual:.3g}, the crossings of "
-                          f"{FLOOR_PERIODS} periods from x stay within {result.residual_floor:.3g}")
+        result.spread = _spread(smap, saved, x, scale)
         result.approximate = not result.converged and result.residual <= APPROXIMATE_LIMIT
         radius = result.spectral_radius
         if (result.converged or result.approximate) and radius is not None:
@@ -142,8 +141,7 @@ def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, 
         result.trajectory = _trajectory(smap, saved, x)
         if basin_trials > 0 and result.verdict == "stable":
             assert result.jacobian is not None
-            result.basin = basin(smap, saved, x, scale, result.jacobian, result.residual_floor, basin_trials, seed,
-                                 say)
+            result.basin = basin(smap, saved, x, scale, result.jacobian, result.spread, basin_trials, seed, say)
     except NoOrbit as exc:
         result.verdict = "no fixed point found"
         result.why = f"{exc.reason} (during a map evaluation)"
@@ -181,8 +179,14 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
             factor /= 2.0
         result.iterations = iteration
         if not accepted:
-            result.why = (f"Newton stalled at iteration {iteration}: no step along its direction (down to 1/64 of "
-                          f"it) lowers the residual {residual:.3g}")
+            result.residual_floor = residual
+            if residual <= FLOOR_LIMIT:
+                result.converged = True
+                result.why = (f"converged to the residual floor {residual:.3g} (no Newton step lowers it: what the "
+                              "integration tolerance leaves)")
+            else:
+                result.why = (f"Newton stalled at iteration {iteration} at the residual {residual:.3g}: no step "
+                              "along its direction (down to 1/64 of it) lowers it")
             break
         x, residual, crossing = trial, trial_residual, trial_crossing
         # the master stands at the accepted iterate's image: the next evaluations start from there
@@ -192,7 +196,7 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
         result.newton.append({"iteration": iteration, "residual": residual, "step_factor": factor})
         say(f"Newton {iteration}: residual {residual:.3g}" + (f" (step x {factor:g})" if factor < 1 else ""))
     result.residual = residual
-    result.converged = residual <= spec["tolerance"]
+    result.converged = result.converged or residual <= spec["tolerance"]
     if not result.converged and not result.why:
         result.why = (f"Newton did not reach the tolerance {spec['tolerance']:.3g} in {result.iterations} "
                       f"iterations (residual {residual:.3g})")
@@ -202,15 +206,21 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
 
 
 def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, result: OrbitResult) -> None:
-    """DP at the fixed point, its reduction to the section and the step-size sweep."""
+    """DP at the fixed point, its reduction to the section and the step-size sweep (a sweep step whose
+    perturbed starts find no orbit is reported as such; the analysis's own step must succeed)."""
     spec = smap.spec
     for factor in SWEEP_FACTORS:
         step = spec["perturbation"] * factor
-        dp = jacobian(smap, saved, x, scale, step)
+        try:
+            dp = jacobian(smap, saved, x, scale, step)
+        except NoOrbit as exc:
+            if factor == 1.0:
+                raise
+            result.sweep.append({"perturbation": step, "spectral_radius": None, "no_orbit": exc.reason})
+            continue
         multipliers, removed = reduce_to_section(dp.matrix, spec["constraints"])
-        entry = {"perturbation": step, "spectral_radius": float(np.max(np.abs(multipliers))),
-                 "removed_singular_values": removed}
-        result.sweep.append(entry)
+        result.sweep.append({"perturbation": step, "spectral_radius": float(np.max(np.abs(multipliers))),
+                             "removed_singular_values": removed})
         if factor == 1.0:
             result.eigenvalues = multipliers[np.argsort(-np.abs(multipliers))]
             result.all_eigenvalues = np.linalg.eigvals(dp.matrix)
@@ -218,12 +228,13 @@ def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarra
             result.jacobian = dp.matrix
 
 
-def _floor(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray) -> float:
-    """The largest scaled distance of the crossings from x over FLOOR_PERIODS periods walked from it: what the
-    integration, and a sampled controller, leave of an exact fixed point."""
+def _spread(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray) -> float:
+    """The largest scaled distance from x of the crossings of SPREAD_PERIODS periods walked from it: at an exact
+    fixed point what the integration leaves; with a sampled controller, how much the orbit wanders as the
+    events fall elsewhere between samples."""
     crossing = smap.evaluate(saved, x)
     worst = float(np.max(np.abs(crossing.x - x) / scale))
-    for _ in range(FLOOR_PERIODS - 1):
+    for _ in range(SPREAD_PERIODS - 1):
         crossing = smap.walk(smap.spec["period"])
         worst = max(worst, float(np.max(np.abs(crossing.x - x) / scale)))
     return worst
@@ -238,7 +249,7 @@ def _trajectory(smap: SectionMap, saved: Saved, x: np.ndarray) -> dict[str, np.n
     return {name: values[keep] for name, values in columns.items()}
 
 
-def basin(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, dp: np.ndarray, floor: float,
+def basin(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, dp: np.ndarray, spread: float,
           trials: int, seed: int, say: Callable[[str], None]) -> dict[str, Any]:
     """Perturbations of growing size along the section (random directions in its tangent space, the range of
     DP; seeded), each walked for ``basin_periods`` periods; the largest size up to which every one returned.
@@ -246,7 +257,7 @@ def basin(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, dp: 
     spec = smap.spec
     rng = np.random.default_rng(seed)
     tangent = np.linalg.svd(dp)[0][:, :len(x) - spec["constraints"]]
-    threshold = max(BASIN_RETURN, BASIN_RETURN_FLOOR_FACTOR * floor)
+    threshold = max(BASIN_RETURN, BASIN_RETURN_SPREAD_FACTOR * spread)
     low, high = BASIN_SIZES
     sizes = [low * (high / low) ** (i / max(1, trials - 1)) for i in range(trials)]
     periods = spec["basin_periods"]

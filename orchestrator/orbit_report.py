@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestrator.orbit import OrbitResult  # noqa: E402
+from orchestrator.orbit import SPREAD_PERIODS, OrbitResult  # noqa: E402
 
 PORTRAIT_STATES = 4  # the 2 x 3 figure's free panels
 
@@ -52,8 +52,8 @@ def write_orbit_report(path: Path, name: str, result: OrbitResult) -> None:
     residuals = [max(entry["residual"], 1e-300) for entry in result.newton]
     if iterations:
         newton.semilogy(iterations, residuals, "o-", color="C0")
-    if result.residual_floor:
-        newton.axhline(result.residual_floor, color="0.5", ls="--", lw=1, label="residual floor")
+    if result.spread:
+        newton.axhline(result.spread, color="0.5", ls="--", lw=1, label=f"spread of {SPREAD_PERIODS} periods walked")
         newton.legend(fontsize=8)
     newton.set_title("Newton: max |P(x) - x| / scale")
     newton.set_xlabel("iteration")

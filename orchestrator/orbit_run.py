@@ -38,6 +38,7 @@ def orbit_summary(scenario: Scenario, result: OrbitResult) -> dict[str, Any]:
         "spectral_radius": result.spectral_radius,
         "residual": result.residual if np.isfinite(result.residual) else None,
         "residual_floor": result.residual_floor,
+        "spread": result.spread,
         "converged": result.converged,
         "approximate": result.approximate,
         "iterations": result.iterations,

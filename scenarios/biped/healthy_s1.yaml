@@ -22,3 +22,11 @@ plant:
 step: 0.005  # the recording grid (no controller)
 stop_time: 40.0
 seed: 1
+# the orbit analysis (python -m orchestrator orbit; docs/orbit.md): the Poincaré section just after an impact
+orbit:
+  section: {output: step_count}
+  states: [q0, q_stk, q_hip, q_swk, qd0, qd_stk, qd_hip, qd_swk, phase_origin]
+  period: 1                  # one step
+  constraints: 2             # the swing foot on the ground, and phase_origin set from the configuration
+  settle: 10
+  perturbation: 1.0e-4

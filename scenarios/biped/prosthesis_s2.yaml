@@ -33,3 +33,11 @@ controllers:
       kd_pr: 60
 stop_time: 40.0
 seed: 1
+# the orbit analysis (python -m orchestrator orbit; docs/orbit.md): the Poincaré section just after an impact
+orbit:
+  section: {output: step_count}
+  states: [q0, q_stk, q_hip, q_swk, qd0, qd_stk, qd_hip, qd_swk, phase_origin]
+  period: 2                  # two steps: HU then PR
+  constraints: 2             # the swing foot on the ground, and phase_origin set from the configuration
+  settle: 10
+  perturbation: 1.0e-4
