@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from validation.cases import Case
+from validation.cases import ROOT, Case
 from validation.report import Row, render_details, render_table
 
 from orchestrator.biped_metrics import WINDOW, impacts
@@ -36,6 +36,124 @@ def case_id(kind: str, subject: int) -> str:
 
 def biped_cases() -> list[Case]:
     return [Case(case_id(k, n), f"scenarios/biped/{k}_s{n}.yaml") for k in KINDS for n in SUBJECTS]
+
+
+PAPER_STATES = ("q0", "q_stk", "q_hip", "q_swk", "qd0", "qd_stk", "qd_hip", "qd_swk")  # Fig. 5(a)'s rows
+POSITION_BAND = 0.05  # rad: the orbit issue's goal for every position component
+CONTINUOUS = "plant.parameters.prosthesis.control=2"
+
+
+def _scenario_data(kind: str, subject: int) -> dict:
+    import yaml
+
+    return yaml.safe_load((ROOT / f"scenarios/biped/{kind}_s{subject}.yaml").read_text())
+
+
+def paper_point(kind: str, subject: int) -> dict[str, float]:
+    """Fig. 5(a)'s fixed point (H or P), as the scenario's initial state gives it (the one place it is typed)."""
+    parameters = _scenario_data(kind, subject)["plant"]["parameters"]
+    return {name: float(parameters[name]) for name in PAPER_STATES}
+
+
+def continuous_sets(subject: int) -> tuple[str, ...]:
+    """The plant's internal continuous PD with pd_knee's gains of the scenario: the paper's idealization of the
+    same law."""
+    gains = _scenario_data("prosthesis", subject)["controllers"]["knee"]["parameters"]
+    return (CONTINUOUS, *(f"plant.parameters.pd.{g}={gains[g]}" for g in ("kp_hu", "kd_hu", "kp_pr", "kd_pr")))
+
+
+def orbit_id(kind: str, subject: int, continuous: bool = False) -> str:
+    return f"orbit_{kind}_s{subject}" + ("_continuous" if continuous else "")
+
+
+def orbit_cases() -> list[Case]:
+    cases = [Case(orbit_id(k, n), f"scenarios/biped/{k}_s{n}.yaml", verb="orbit") for k in KINDS for n in SUBJECTS]
+    cases += [Case(orbit_id("prosthesis", n, True), f"scenarios/biped/prosthesis_s{n}.yaml", continuous_sets(n),
+                   verb="orbit") for n in SUBJECTS]
+    return cases
+
+
+def _radius(s: dict) -> str:
+    radius = s.get("spectral_radius")
+    return "–" if radius is None else f"{radius:.3f}"
+
+
+def _verdict(s: dict) -> str:
+    verdict = s.get("verdict", "not run")
+    if s.get("approximate"):
+        verdict += " (approximate)"
+    return verdict
+
+
+def multiplier_difference(a: list[list[float]], b: list[list[float]]) -> float:
+    """The largest distance between paired multipliers ([re, im] lists), paired so that the sum of the distances
+    is least (the two sets need not be in the same order)."""
+    from scipy.optimize import linear_sum_assignment
+
+    za, zb = np.array([complex(*v) for v in a]), np.array([complex(*v) for v in b])
+    cost = np.abs(za[:, None] - zb[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    return float(cost[rows, cols].max())
+
+
+def orbit_section(cases: dict[str, Case], outs: dict[str, Path], sums: dict[str, dict]) -> list[str]:
+    """The fixed points and multipliers (python -m orchestrator orbit) against Fig. 5."""
+    header = ["model", "verdict", "spectral radius", "residual", *PAPER_STATES, "positions within 0.05 rad"]
+    body, notes, within = [], [], 0
+    for kind in KINDS:
+        for subject in SUBJECTS:
+            key = orbit_id(kind, subject)
+            s = sums.get(key, {})
+            paper = paper_point(kind, subject)
+            ours = s.get("fixed_point") or {}
+            label = f"{'H' if kind == 'healthy' else 'P'}{subject}"
+            cells = []
+            for name in PAPER_STATES:
+                if name in ours:
+                    cells.append(f"{ours[name]:.3f} / {paper[name]:.3f}")
+                else:
+                    cells.append(f"– / {paper[name]:.3f}")
+            positions = [abs(ours[n] - paper[n]) for n in PAPER_STATES[:4] if n in ours]
+            ok = len(positions) == 4 and max(positions) <= POSITION_BAND
+            within += ok
+            body.append([label, _verdict(s), _radius(s), "–" if s.get("residual") is None else f"{s['residual']:.1e}",
+                         *cells, ("yes" if ok else f"no (largest {max(positions):.3f} rad)") if positions else "–"])
+            if s.get("why"):
+                notes.append(f"- {label}: {s['why']}.")
+    compare_header = ["subject", "pd_knee.fmu at 200 Hz", "spectral radius", "internal continuous PD",
+                      "spectral radius", "largest multiplier difference (paired)"]
+    compare = []
+    for subject in SUBJECTS:
+        sampled, continuous = sums.get(orbit_id("prosthesis", subject), {}), \
+            sums.get(orbit_id("prosthesis", subject, True), {})
+        difference = "–"
+        a, b = sampled.get("eigenvalues") or [], continuous.get("eigenvalues") or []
+        if a and b:
+            difference = f"{multiplier_difference(a, b):.3f}"
+        compare.append([f"S{subject}", _verdict(sampled), _radius(sampled), _verdict(continuous), _radius(continuous),
+                        difference])
+        if continuous.get("why") and continuous.get("verdict") == "no fixed point found":
+            notes.append(f"- P{subject}, continuous PD: {continuous['why']}.")
+    commands = [cases[k].command(outs[k]) for k in [orbit_id(k, n) for k in KINDS for n in SUBJECTS]
+                + [orbit_id("prosthesis", n, True) for n in SUBJECTS] if k in cases]
+    return [
+        "### Fixed points and eigenvalues of the Poincaré map (Fig. 5)\n",
+        f"{within} of 8 fixed points have every position within {POSITION_BAND} rad of Fig. 5(a). Each is "
+        "`python -m orchestrator orbit` on the scenario (its `orbit:` block: the section just after an impact, "
+        "nine states with `phase_origin`, two constraints; one step per period healthy, two with the prosthesis; "
+        "docs/orbit.md). Cells: ours / the paper's. The paper's eigenvalues (Fig. 5b) are a plot whose numbers "
+        "are not printed; it says every one is below 1 in modulus.\n",
+        render_table(header, body) + "\n",
+        *(["\n".join(notes) + "\n"] if notes else []),
+        "Where a point differs, the orbit the model walks is another one than the paper's: subjects 1 and 3 "
+        "settle on short steps (see the runs above), and with the prosthesis the 200 Hz controller's gains are "
+        "ours (the paper gives none). Newton started one step after the paper's point (`--set orbit.settle=1`) "
+        "finds the same orbits: the model has no other periodic orbit near the paper's points. The sampled controller leaves a residual floor: the impact falls elsewhere "
+        "between its samples each step, so Newton stalls above the integration's floor (`approximate`).\n",
+        "#### The 200 Hz controller against the plant's internal continuous PD (the same gains)\n",
+        render_table(compare_header, compare) + "\n",
+        "Commands:\n", "```sh\n" + "\n".join(commands) + "\n```\n",
+    ]
 
 
 def _fmt(value: float | None, spec: str, unit: str = "") -> str:
@@ -134,9 +252,9 @@ def section(cases: dict[str, Case], outs: dict[str, Path], sums: dict[str, dict]
         f"row may pass on speed while its swing foot goes through the ground (more than {-PENETRATION_MM:.0f} mm: "
         "said under the row).\n",
         render_table(HEADER, body) + "\n",
-        "The paper's fixed points and the eigenvalues of the Poincaré map (Fig. 5) are not compared here: they "
-        "come with the orbit analysis (a later issue). The runs start from those fixed points; the rows show "
-        "whether the gait that follows keeps walking at the subject's speed.\n",
+        "The runs start from the paper's fixed points; the rows show whether the gait that follows keeps walking "
+        "at the subject's speed. The fixed points and eigenvalues follow the table of rows.\n",
+        *orbit_section(cases, outs, sums),
         "### Biped rows: how each was obtained\n",
         render_details(rows).replace("### ", "#### B"),
     ]

@@ -32,9 +32,16 @@ class Case:
     scenario: str
     sets: tuple[str, ...] = ()
     controllers: tuple[str, ...] = ()
+    verb: str = "run"  # or "orbit": the orbit analysis (orbit.json is then the case's summary)
+
+    @property
+    def summary_name(self) -> str:
+        return "orbit.json" if self.verb == "orbit" else "summary.json"
 
     def argv(self, out: Path) -> list[str]:
-        args = ["-m", "orchestrator", "run", self.scenario, "--out", str(out), "--no-progress"]
+        args = ["-m", "orchestrator", self.verb, self.scenario, "--out", str(out)]
+        if self.verb == "run":
+            args.append("--no-progress")
         for item in self.controllers:
             args += ["--controller", item]
         for item in self.sets:
@@ -119,7 +126,7 @@ def run_case(case: Case, runs_dir: Path) -> Outcome:
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, *case.argv(out)], cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - start
-    summary_path = out / "summary.json"
+    summary_path = out / case.summary_name
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     return Outcome(case, out, case.command(out), wall, proc.returncode, summary, proc.stderr[-2000:])
 
@@ -133,5 +140,6 @@ def run_all(cases: list[Case], runs_dir: Path, workers: int = 2) -> dict[str, Ou
         for cid, fut in futures.items():
             results[cid] = fut.result()
             o = results[cid]
-            print(f"{cid}: {o.summary.get('status', 'no summary')} in {o.wall_s:.1f} s", flush=True)
+            state = o.summary.get("status", o.summary.get("verdict", "no summary"))
+            print(f"{cid}: {state} in {o.wall_s:.1f} s", flush=True)
     return results
