@@ -18,13 +18,15 @@ sys.path[0] = str(Path(__file__).resolve().parent.parent)  # the repository, not
 from bench.cases import FMUS, ROOT, VARIANTS, closed_loop_case  # noqa: E402
 from bench.accuracy import accuracy  # noqa: E402
 from bench.biped import biped  # noqa: E402
+from bench.orbit import orbit  # noqa: E402
 from bench.openloop import open_loop, plant_cs_alone  # noqa: E402
 from bench.costs import breakdown  # noqa: E402
 from bench.scaling import scaling  # noqa: E402
 from bench.timing import case_entry  # noqa: E402
 
 TARGETS = {"closed_loop.me.realtime_factor": (">=", 30.0), "closed_loop.cs.realtime_factor": (">=", 200.0),
-           "open_loop.orchestrator_over_fmpy": ("<=", 1.3), "biped.healthy_slowest": (">=", 200.0)}
+           "open_loop.orchestrator_over_fmpy": ("<=", 1.3), "biped.healthy_slowest": (">=", 200.0),
+           "orbit.biped_healthy_s2.wall_time": ("<=", 30.0), "orbit.stride_damping.wall_time": ("<=", 300.0)}
 
 
 def _git(*args: str) -> str:
@@ -68,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results.json")
     parser.add_argument("--repetitions", type=int, default=5)
     parser.add_argument("--scaling-runs", type=int, default=6)
-    parser.add_argument("--skip", action="append", default=[], choices=["closed_loop", "open_loop", "profile", "scaling", "accuracy", "biped"])
+    parser.add_argument("--skip", action="append", default=[], choices=["closed_loop", "open_loop", "profile", "scaling", "accuracy", "biped", "orbit"])
     args = parser.parse_args(argv)
     started = time.perf_counter()
     results: dict[str, Any] = {"meta": _meta(args.repetitions)}
@@ -114,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         results["scaling"] = scaling(case, args.scaling_runs)
     if "biped" not in args.skip:
         results["biped"] = biped(args.repetitions)
+    if "orbit" not in args.skip:
+        results["orbit"] = orbit(args.repetitions)
     if "accuracy" not in args.skip:
         print("accuracy: the benched settings and a tolerance ladder against a tight-tolerance reference", flush=True)
         results["accuracy"] = accuracy()

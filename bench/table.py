@@ -22,6 +22,8 @@ TARGET_LABELS = {
     "closed_loop.cs.realtime_factor": "closed loop, plant as Co-Simulation: real-time factor of the 40 s damping trial",
     "open_loop.orchestrator_over_fmpy": "open loop: orchestrator's wall time over FMPy's `simulate_fmu`",
     "biped.healthy_slowest": "biped: real-time factor of the slowest of the four healthy models",
+    "orbit.biped_healthy_s2.wall_time": "orbit: one biped fixed point with its multipliers and the step-size sweep, s",
+    "orbit.stride_damping.wall_time": "orbit: the reduced-order plant's stride map under the damping knee, s",
     "results_unchanged": "results unchanged against a tight-tolerance reference (`accuracy`)",
 }
 
@@ -75,7 +77,7 @@ def header(results: dict[str, Any]) -> list[str]:
     commit = meta.get("commit", "")[:7] or "an unknown commit"
     dirty = " (with uncommitted changes in orchestrator/ or bench/)" if meta.get("dirty") else ""
     load = meta.get("load_average_at_start", [float("nan")])[0]
-    skipped = [part for part in ("closed_loop", "open_loop", "profile", "scaling", "biped", "accuracy")
+    skipped = [part for part in ("closed_loop", "open_loop", "profile", "scaling", "biped", "orbit", "accuracy")
                if part not in results]
     return [
         "# Performance",
@@ -186,6 +188,19 @@ def biped_lines(biped: dict[str, Any], repetitions: int) -> list[str]:
     return lines
 
 
+def orbit_lines(orbit: dict[str, Any]) -> list[str]:
+    lines = ["", "## Orbit analysis", "",
+             "`python -m orchestrator orbit` as a user runs it (settling, Newton, the multipliers, the step-size "
+             "sweep, orbit.png), median (min–max) wall time:", "",
+             "| command | verdict | spectral radius | map evaluations | wall time |", "|---|---|---|---|---|"]
+    for entry in orbit.values():
+        w, radius = entry["wall_time"], entry["spectral_radius"]
+        lines.append(f"| `{_rel(entry['scenario'])}` | {'/'.join(entry['verdict'])} | "
+                     f"{'' if radius is None else f'{radius:.3f}'} | {entry['map_evaluations']} | "
+                     f"{w['median']:.2f} s ({w['min']:.2f}–{w['max']:.2f}) |")
+    return lines
+
+
 def scaling_lines(s: dict[str, Any]) -> list[str]:
     return ["", "## Scaling", "",
             f"{s['runs']} independent runs of closed_loop.me: 1 worker {s['workers_1']['runs_per_s']:.2f} runs/s, "
@@ -236,6 +251,8 @@ def page(results: dict[str, Any]) -> str:
         lines += profile_lines(results["profile"])
     if "biped" in results:
         lines += biped_lines(results["biped"], repetitions)
+    if "orbit" in results:
+        lines += orbit_lines(results["orbit"])
     if "scaling" in results:
         lines += scaling_lines(results["scaling"])
     if "accuracy" in results:
