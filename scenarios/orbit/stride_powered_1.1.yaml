@@ -9,7 +9,8 @@
 # the map; jumps from the sampled controller and the encoder; the trunk block taking the removed singular
 # value), and the jumps are larger: the crossings of walked strides spread by about 2e-2 (the rotor speed at
 # the strike), the sweep's spectral radius ranges 0.35..0.61 and one-sided differences at 1e-4 give 0.07
-# and 0.59 where the central one gives 0.35.
+# and 0.59 where the central one gives 0.35; settle 36, 40, 44, 48 give 0.41, 0.35, 0.72, 0.40 (all stable,
+# approximate). Take the multipliers as "well inside the unit circle", not to two digits.
 name: stride_powered_1.1
 description: Poincaré map of a stride (residual heel strike to residual heel strike) at 1.1 m/s, powered knee under powered_knee.fmu, 12-bit encoder
 plant:
@@ -41,17 +42,17 @@ orbit:
   section: {output: human_state, equals: 124}
   states:
     # the states of stride_damping_1.1.yaml (the reasons per state there) ...
+    - q.knee        # (the first four are orbit.png's phase portraits)
+    - q.hip
+    - q.ankle
     - q.trunk_y
     - q.trunk_rot
-    - q.hip
-    - q.knee
-    - q.ankle
+    - qd.knee
+    - qd.hip
+    - qd.ankle
     - qd.trunk_x
     - qd.trunk_y
     - qd.trunk_rot
-    - qd.hip
-    - qd.knee
-    - qd.ankle
     - contact.heel.deformation
     - contact.ball.deformation
     - human.trunk_ref
