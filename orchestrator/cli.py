@@ -126,6 +126,8 @@ def _orbit(args: argparse.Namespace) -> int:
                                                             else "") + f"; results in {out}")
     if summary["why"]:
         print(f"  {summary['why']}")
+    if summary["caution"]:
+        print(f"  caution: {summary['caution']}")
     if summary["fixed_point"]:
         print("  fixed point: " + ", ".join(f"{n} {v:.6g}" for n, v in summary["fixed_point"].items()))
         print("  multipliers: " + ", ".join(f"{complex(re, im):.4g}" if im else f"{re:.4g}"
@@ -133,6 +135,8 @@ def _orbit(args: argparse.Namespace) -> int:
     if summary.get("basin"):
         print(f"  basin: every perturbation up to {summary['basin']['radius']:.3g} (scaled) returned within "
               f"{summary['basin']['periods']} periods")
+    for warning in summary["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
     return 0 if summary["verdict"] in ("stable", "unstable") else 1
 
 

@@ -39,7 +39,9 @@ APPROXIMATE_LIMIT = 1e-2  # above FLOOR_LIMIT, below this: an approximate fixed 
 SPREAD_PERIODS = 10  # periods walked from the fixed point: how far its crossings stray from it
 BASIN_SIZES = (1e-3, 0.3)  # the basin check's smallest and largest perturbation (scaled units)
 BASIN_RETURN = 1e-3  # a perturbed start has returned when its deviation is below this (scaled) ...
-BASIN_RETURN_SPREAD_FACTOR = 10.0  # ... or below this many times the fixed point's own spread
+BASIN_RETURN_SPREAD_FACTOR = 2.0  # ... or below this many times the fixed point's own spread (the smallest
+                                  # size is raised to it too: a push inside the orbit's own wander tells nothing)
+SWEEP_AGREEMENT = 0.2  # the spectral radius at 10x and 0.1x the step within this (relative) of the step's
 
 
 @dataclass
@@ -74,6 +76,8 @@ class OrbitResult:
     trajectory: dict[str, np.ndarray] | None = None
     jacobian: np.ndarray | None = None  # DP at the fixed point, scaled
     failed_state: dict[str, float] | None = None  # the plant's states where a map evaluation ended without orbit
+    jacobian_consistent: bool | None = None  # the step-size sweep agrees around the chosen step (SWEEP_AGREEMENT)
+    caution: str = ""  # why the verdict is to be taken with care
 
     @property
     def spectral_radius(self) -> float | None:
@@ -226,6 +230,18 @@ def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarra
             result.all_eigenvalues = np.linalg.eigvals(dp.matrix)
             result.removed_singular_values = removed
             result.jacobian = dp.matrix
+    chosen = float(np.max(np.abs(result.eigenvalues)))
+    neighbours = [e["spectral_radius"] for e in result.sweep
+                  if e["perturbation"] in (spec["perturbation"] * 10.0, spec["perturbation"] * 0.1)]
+    worst = max((abs(r - chosen) / max(chosen, 1e-12) if r is not None else math.inf for r in neighbours),
+                default=0.0)
+    result.jacobian_consistent = worst <= SWEEP_AGREEMENT
+    if not result.jacobian_consistent:
+        radii = ", ".join("no orbit" if r is None else f"{r:.3g}" for r in neighbours)
+        result.caution = (f"the multipliers depend on the finite-difference step: spectral radius {chosen:.3g} at "
+                          f"the step, {radii} at 10x and 0.1x it (the map is not smooth at this scale: a sampled "
+                          "controller, a quantized sensor, or integration noise); try another orbit.perturbation "
+                          "or a tighter relative_tolerance")
 
 
 def _spread(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray) -> float:
@@ -258,7 +274,7 @@ def basin(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, dp: 
     rng = np.random.default_rng(seed)
     tangent = np.linalg.svd(dp)[0][:, :len(x) - spec["constraints"]]
     threshold = max(BASIN_RETURN, BASIN_RETURN_SPREAD_FACTOR * spread)
-    low, high = BASIN_SIZES
+    low, high = max(BASIN_SIZES[0], threshold), max(BASIN_SIZES[1], threshold)
     sizes = [low * (high / low) ** (i / max(1, trials - 1)) for i in range(trials)]
     periods = spec["basin_periods"]
     rows, radius, all_returned = [], 0.0, True

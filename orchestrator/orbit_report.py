@@ -2,7 +2,7 @@
 
 Phase portraits: each of the map's states against its time derivative along one period from the fixed point
 (the rate from the recorded samples, ``numpy.gradient``: a phase portrait of any plant, whatever its states
-mean); at most ``PORTRAIT_STATES`` of them, the first in the ``orbit.states`` order that were recorded.
+mean); the ``PORTRAIT_STATES`` recorded states that move most over the period (range in units of their scale).
 """
 
 from __future__ import annotations
@@ -22,13 +22,18 @@ PORTRAIT_STATES = 4  # the 2 x 3 figure's free panels
 
 def write_orbit_report(path: Path, name: str, result: OrbitResult) -> None:
     trajectory = result.trajectory or {}
-    recorded = [n for n in result.names if n in trajectory and len(trajectory[n]) > 2][:PORTRAIT_STATES]
+    recorded = [n for n in result.names if n in trajectory and len(trajectory[n]) > 2]
+    scale = dict(zip(result.names, result.scale))
+    recorded.sort(key=lambda n: -float(np.ptp(trajectory[n])) / scale[n])
+    recorded = recorded[:PORTRAIT_STATES]
     figure, grid = plt.subplots(2, 3, figsize=(13.0, 8.0), constrained_layout=True)
     axes = list(grid.flat)
     radius = result.spectral_radius
     title = f"{name}: {result.verdict}" + (f", spectral radius {radius:.4g}" if radius is not None else "")
     if result.approximate:
         title += " (approximate fixed point)"
+    if result.caution:
+        title += " (caution: the multipliers depend on the step)"
     figure.suptitle(title)
 
     circle = axes[0]

@@ -23,7 +23,7 @@ def _pairs(values: np.ndarray) -> list[list[float]]:
     return [[float(v.real), float(v.imag)] for v in values]
 
 
-def orbit_summary(scenario: Scenario, result: OrbitResult) -> dict[str, Any]:
+def orbit_summary(scenario: Scenario, result: OrbitResult, warnings: list[str]) -> dict[str, Any]:
     """orbit.json's content."""
     spec = scenario.orbit or {}
     fixed = result.fixed_point
@@ -33,6 +33,8 @@ def orbit_summary(scenario: Scenario, result: OrbitResult) -> dict[str, Any]:
         "verdict": result.verdict,
         "stable": result.verdict == "stable" if result.verdict != "no fixed point found" else None,
         "why": result.why,
+        "caution": result.caution,
+        "jacobian_consistent": result.jacobian_consistent,
         "fixed_point": {n: float(v) for n, v in zip(result.names, fixed)} if fixed is not None else None,
         "eigenvalues": _pairs(result.eigenvalues),
         "spectral_radius": result.spectral_radius,
@@ -58,6 +60,7 @@ def orbit_summary(scenario: Scenario, result: OrbitResult) -> dict[str, Any]:
         "failed_state": result.failed_state,
         "map_evaluations": result.evaluations,
         "wall_time": round(result.wall_time, 4),
+        "warnings": warnings,
     }
 
 
@@ -82,7 +85,7 @@ def analyse(path: Path | str, out_dir: Path | str | None = None, sets: list[str]
                 result = find_orbit(smap, progress, basin_trials=basin, seed=scenario.seed)
             finally:
                 smap.close()
-            summary = orbit_summary(scenario, result)
+            summary = orbit_summary(scenario, result, plan.warnings)
             write_atomic(target / "orbit.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
             try:
                 from orchestrator.orbit_report import write_orbit_report

@@ -243,3 +243,27 @@ def test_the_command_writes_orbit_json_and_png(tmp_path: Path, capsys: pytest.Ca
     assert main(["orbit", str(bare), "--out", str(out)]) == 2
     assert "orbit: missing" in capsys.readouterr().err
     shutil.rmtree(out)
+
+
+def test_multipliers_that_depend_on_the_step_are_flagged() -> None:
+    """A map with steps in it (what a quantized sensor makes of a smooth one): slope 0.5 within a stair of 2e-4,
+    0.8 across many. With the finite-difference step inside one stair, the sweep's larger steps see 0.8:
+    the result says that the multipliers depend on the step. A smooth map is not flagged."""
+    from types import SimpleNamespace
+
+    from orchestrator.orbit import OrbitResult, _multipliers
+
+    def fake(stair: float) -> SimpleNamespace:
+        def evaluate(saved: object, x: np.ndarray) -> SimpleNamespace:
+            return SimpleNamespace(x=0.5 * x + (0.3 * stair * np.floor(x / stair) if stair else 0.3 * x))
+        return SimpleNamespace(spec={"perturbation": 1e-5, "constraints": 0}, evaluate=evaluate)
+
+    x, scale = np.array([0.43215]), np.ones(1)  # mid-stair: the step stays inside, 10 times it does not
+    stairs = OrbitResult(names=["x"], scale=scale)
+    _multipliers(fake(2e-4), None, x, scale, stairs)
+    assert stairs.spectral_radius == pytest.approx(0.5, abs=1e-9)
+    assert stairs.jacobian_consistent is False and "depend on the finite-difference step" in stairs.caution
+    smooth = OrbitResult(names=["x"], scale=scale)
+    _multipliers(fake(0.0), None, x, scale, smooth)
+    assert smooth.spectral_radius == pytest.approx(0.8, abs=1e-9)
+    assert smooth.jacobian_consistent is True and smooth.caution == ""
