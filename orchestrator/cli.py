@@ -7,6 +7,7 @@ unstable); 1 the run (a variant) fell or failed, or orbit found no fixed point; 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
@@ -48,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="a variant still running after this wall time is a hang: killed and failed")
     orbit.add_argument("--out", type=Path, default=None,
                        help="results folder (default results/<scenario name>_orbit)")
+    orbit.add_argument("--workers", type=int, default=None,
+                       help="processes evaluating the Jacobians' columns (default: the CPU count; 1: in this "
+                       "process)")
     orbit.add_argument("--basin", type=int, default=0, metavar="N",
                        help="also run N perturbations of growing size from the fixed point (seeded by the "
                        "scenario's seed) and report the largest that returns")
@@ -114,10 +118,13 @@ def _orbit(args: argparse.Namespace) -> int:
 
     if args.basin < 0:
         raise UserError(f"--basin {args.basin}: expected a number of perturbations >= 0")
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise UserError(f"--workers {args.workers}: expected a number of processes >= 1")
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         summary = analyse(args.scenario, args.out, args.sets, args.controllers, args.basin,
-                          progress=lambda text: print(text, file=sys.stderr))
+                          progress=lambda text: print(text, file=sys.stderr), workers=workers)
     finally:
         signal.signal(signal.SIGTERM, previous)
     out = args.out if args.out is not None else Path("results") / f"{summary['scenario']}_orbit"

@@ -15,6 +15,7 @@ Only the Python grid (``Master.grid``) can be saved: the C loop of Co-Simulation
 from __future__ import annotations
 
 import copy
+import pickle
 from ctypes import POINTER, c_double
 from collections import deque
 from dataclasses import dataclass
@@ -50,8 +51,8 @@ def check_capable(master: Master) -> None:
 
 
 def _copy_object(obj: Any) -> dict[str, Any]:
-    """An object's attributes, deep-copied (modules it keeps are shared)."""
-    return {k: v if isinstance(v, ModuleType) else copy.deepcopy(v) for k, v in vars(obj).items()}
+    """An object's attributes, deep-copied, without the modules it keeps (no state: restoring leaves them)."""
+    return {k: copy.deepcopy(v) for k, v in vars(obj).items() if not isinstance(v, ModuleType)}
 
 
 def _block_values(block: Block) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
@@ -158,8 +159,7 @@ def restore(master: Master, state: MasterState) -> None:
     for signal, (stages, value) in state.chains.items():
         chain = master.chains[signal]
         for stage, saved_stage in zip(chain.stages, stages):
-            vars(stage).update({k: v if isinstance(v, ModuleType) else copy.deepcopy(v)
-                                for k, v in saved_stage.items()})
+            vars(stage).update({k: copy.deepcopy(v) for k, v in saved_stage.items()})
         chain.value = value
     _restore_block(master.plant_reader, state.plant_values)
     master._input_values[:] = state.input_values
@@ -171,6 +171,45 @@ def restore(master: Master, state: MasterState) -> None:
         plant.restart_integrator()
     elif not isinstance(plant, CsPlant):
         raise TypeError(type(plant).__name__)
+
+
+def check_serializable(master: Master) -> str:
+    """"" when every FMU of the run can serialize its state (a saved state can then go to another process),
+    else which cannot."""
+    plan = master.plan
+    side = plan.plant.description.modelExchange if master.scenario.plant_interface == "model_exchange" \
+        else plan.plant.description.coSimulation
+    if side is None or not side.canSerializeFMUstate:
+        return f"the plant {plan.plant.path.name} cannot serialize its FMU state"
+    for name, controller in plan.controllers.items():
+        side = controller.fmu.description.coSimulation
+        if side is None or not side.canSerializeFMUstate:
+            return f"controller '{name}' ({controller.fmu.path.name}) cannot serialize its FMU state"
+    return ""
+
+
+def to_bytes(state: MasterState) -> bytes:
+    """A saved state as bytes (``fmi2SerializeFMUstate`` for the FMUs): ``from_bytes`` in another process with
+    the same scenario restores it there."""
+    owner = state.owner
+    assert owner.plant is not None
+    controllers = {name: (owner.controllers[name].instance.serializeFMUstate(saved.fmu_state),
+                          {k: v for k, v in vars(saved).items() if k != "fmu_state"})
+                   for name, saved in state.controllers.items()}
+    fields = {k: v for k, v in vars(state).items() if k not in ("owner", "plant_fmu_state", "controllers")}
+    return pickle.dumps({"fields": fields, "plant": owner.plant.instance.serializeFMUstate(state.plant_fmu_state),
+                         "controllers": controllers})
+
+
+def from_bytes(master: Master, data: bytes) -> MasterState:
+    """``to_bytes``'s state, for ``master`` (built from the same scenario)."""
+    assert master.plant is not None
+    content = pickle.loads(data)
+    controllers = {name: _ControllerState(fmu_state=master.controllers[name].instance.deSerializeFMUstate(blob),
+                                          **rest)
+                   for name, (blob, rest) in content["controllers"].items()}
+    return MasterState(**content["fields"], plant_fmu_state=master.plant.instance.deSerializeFMUstate(content["plant"]),
+                       controllers=controllers, owner=master)
 
 
 def state_names(master: Master) -> list[str]:

@@ -89,19 +89,31 @@ def _scaled_residual(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.nd
     return float(np.max(np.abs(crossing.x - x) / scale)), crossing
 
 
-def jacobian(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, relative_step: float) -> Jacobian:
+Evaluator = Callable[[SectionMap, Saved, list[np.ndarray]], list[Crossing]]
+
+
+def evaluate_here(smap: SectionMap, saved: Saved, points: list[np.ndarray]) -> list[Crossing]:
+    """P at each point, one after the other in this process (``orbit_parallel.MapPool.evaluate`` does the
+    same on worker processes)."""
+    return [smap.evaluate(saved, point) for point in points]
+
+
+def jacobian(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, relative_step: float,
+             evaluate: Evaluator = evaluate_here) -> Jacobian:
     """DP at x in scaled coordinates (column j: the response to state j in units of its scale), central
-    differences with the step ``relative_step`` (scaled)."""
+    differences with the step ``relative_step`` (scaled); the 2n evaluations at once through ``evaluate``."""
     n = len(x)
-    matrix = np.zeros((n, n))
+    points = []
     for j in range(n):
         step = relative_step * scale[j]
         plus, minus = x.copy(), x.copy()
         plus[j] += step
         minus[j] -= step
-        forward = smap.evaluate(saved, plus).x
-        backward = smap.evaluate(saved, minus).x
-        matrix[:, j] = (forward - backward) / (2.0 * relative_step) / scale
+        points += [plus, minus]
+    images = evaluate(smap, saved, points)
+    matrix = np.zeros((n, n))
+    for j in range(n):
+        matrix[:, j] = (images[2 * j].x - images[2 * j + 1].x) / (2.0 * relative_step) / scale
     return Jacobian(matrix, 2 * n)
 
 
@@ -115,8 +127,9 @@ def reduce_to_section(matrix: np.ndarray, constraints: int) -> tuple[np.ndarray,
 
 
 def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, basin_trials: int = 0,
-               seed: int = 0) -> OrbitResult:
-    """Settles, finds the fixed point, its multipliers and the verdict (module docstring)."""
+               seed: int = 0, evaluate: Evaluator = evaluate_here) -> OrbitResult:
+    """Settles, finds the fixed point, its multipliers and the verdict (module docstring); the Jacobians'
+    evaluations go through ``evaluate`` (``orbit_parallel.MapPool.evaluate``: on the cores)."""
     started = wallclock.perf_counter()
     spec = smap.spec
     say = progress or (lambda text: None)
@@ -131,11 +144,11 @@ def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, 
     scale = result.scale = np.maximum(np.abs(start.x), 1.0)
     saved = smap.save()
     try:
-        x, crossing, saved = _newton(smap, saved, start.x.copy(), scale, result, say)
+        x, crossing, saved = _newton(smap, saved, start.x.copy(), scale, result, say, evaluate)
         result.fixed_point = x
         result.period_time = crossing.time - saved.crossing.time
         result.grid_phase = crossing.grid_phase
-        _multipliers(smap, saved, x, scale, result)
+        _multipliers(smap, saved, x, scale, result, evaluate)
         result.spread = _spread(smap, saved, x, scale)
         result.approximate = not result.converged and result.residual <= APPROXIMATE_LIMIT
         radius = result.spectral_radius
@@ -158,7 +171,7 @@ def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, 
 
 
 def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, result: OrbitResult,
-            say: Callable[[str], None]) -> tuple[np.ndarray, Crossing, Saved]:
+            say: Callable[[str], None], evaluate: Evaluator) -> tuple[np.ndarray, Crossing, Saved]:
     """Newton's iteration from x; returns the best iterate, its image crossing and the saved crossing it starts
     from (the newest one, module docstring); fills the result's residual, iterations, converged and why."""
     spec = smap.spec
@@ -168,7 +181,7 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
     for iteration in range(1, spec["max_iterations"] + 1):
         if residual <= spec["tolerance"]:
             break
-        dp = jacobian(smap, saved, x, scale, spec["perturbation"])
+        dp = jacobian(smap, saved, x, scale, spec["perturbation"], evaluate)
         step = np.linalg.solve(dp.matrix - np.eye(len(x)), -(crossing.x - x) / scale) * scale
         factor, accepted = 1.0, False
         for _halving in range(7):
@@ -209,14 +222,15 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
     return x, crossing, saved
 
 
-def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, result: OrbitResult) -> None:
+def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, result: OrbitResult,
+                 evaluate: Evaluator = evaluate_here) -> None:
     """DP at the fixed point, its reduction to the section and the step-size sweep (a sweep step whose
     perturbed starts find no orbit is reported as such; the analysis's own step must succeed)."""
     spec = smap.spec
     for factor in SWEEP_FACTORS:
         step = spec["perturbation"] * factor
         try:
-            dp = jacobian(smap, saved, x, scale, step)
+            dp = jacobian(smap, saved, x, scale, step, evaluate)
         except NoOrbit as exc:
             if factor == 1.0:
                 raise

@@ -8,9 +8,11 @@ from typing import Any, Callable
 
 import numpy as np
 
+from orchestrator import master_state
 from orchestrator.errors import ScenarioError
-from orchestrator.orbit import OrbitResult, find_orbit
+from orchestrator.orbit import OrbitResult, evaluate_here, find_orbit
 from orchestrator.orbit_map import SectionMap
+from orchestrator.orbit_parallel import MapPool
 from orchestrator.results_folder import claim, write_atomic
 from orchestrator.runner import cleanup, prepare
 from orchestrator.scenario import Scenario, load, resolved_yaml
@@ -64,28 +66,47 @@ def orbit_summary(scenario: Scenario, result: OrbitResult, warnings: list[str]) 
     }
 
 
-def analyse(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,
-            controllers: list[str] | None = None, basin: int = 0,
-            progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Loads the scenario, runs the analysis, writes orbit.json, orbit.png and scenario.yaml; returns the
-    summary. User mistakes raise UserError (ScenarioError for the orbit: block)."""
+def open_section_map(path: Path | str, sets: list[str] | None = None,
+                     controllers: list[str] | None = None) -> tuple[Scenario, SectionMap]:
+    """The scenario loaded for the analysis (its orbit: block required, the horizon raised) and its co-simulation
+    set up for map evaluations; the analysis and its workers both open it here, so they run the same thing."""
     scenario = load(path, sets, controllers)
     if scenario.orbit is None:
         raise ScenarioError(scenario.file, "orbit", "missing: the scenario names no Poincaré section",
                             "an orbit: block with section, states and period (docs/orbit.md)")
     scenario.stop_time = max(scenario.stop_time, scenario.start_time + HORIZON)
-    target = Path(out_dir) if out_dir is not None else Path("results") / f"{scenario.name}_orbit"
     plan = prepare(scenario)
+    try:
+        return scenario, SectionMap(plan, scenario.orbit)
+    except BaseException:
+        cleanup(plan)
+        raise
+
+
+def analyse(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,
+            controllers: list[str] | None = None, basin: int = 0,
+            progress: Callable[[str], None] | None = None, workers: int = 1) -> dict[str, Any]:
+    """Loads the scenario, runs the analysis (the Jacobians' evaluations on ``workers`` processes when more
+    than one and every FMU can serialize its state), writes orbit.json, orbit.png and scenario.yaml; returns
+    the summary. User mistakes raise UserError (ScenarioError for the orbit: block)."""
+    scenario, smap = open_section_map(path, sets, controllers)
+    target = Path(out_dir) if out_dir is not None else Path("results") / f"{scenario.name}_orbit"
+    pool: MapPool | None = None
+    serial_because = ""
     try:
         folder = claim(target, ORBIT_FILES)
         try:
             write_atomic(target / "scenario.yaml", resolved_yaml(scenario))
-            smap = SectionMap(plan, scenario.orbit)
-            try:
-                result = find_orbit(smap, progress, basin_trials=basin, seed=scenario.seed)
-            finally:
-                smap.close()
-            summary = orbit_summary(scenario, result, plan.warnings)
+            if workers > 1:
+                serial_because = master_state.check_serializable(smap.master)
+                if not serial_because:
+                    pool = MapPool(str(path), list(sets or []), list(controllers or []), workers)
+            evaluate = pool.evaluate if pool is not None else evaluate_here
+            result = find_orbit(smap, progress, basin_trials=basin, seed=scenario.seed, evaluate=evaluate)
+            summary = orbit_summary(scenario, result, smap.plan.warnings)
+            summary["workers"] = len(pool.workers) if pool is not None else 1
+            if serial_because:
+                summary["workers_note"] = f"evaluated in one process: {serial_because}"
             write_atomic(target / "orbit.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
             try:
                 from orchestrator.orbit_report import write_orbit_report
@@ -97,5 +118,8 @@ def analyse(path: Path | str, out_dir: Path | str | None = None, sets: list[str]
         finally:
             folder.release()
     finally:
-        cleanup(plan)
+        if pool is not None:
+            pool.close()
+        smap.close()
+        cleanup(smap.plan)
     return summary

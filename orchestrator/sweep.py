@@ -28,13 +28,14 @@ import queue
 import signal
 import time as wallclock
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from orchestrator.errors import ScenarioError, UserError
+from orchestrator.workers import Worker, death
 
 TABLE = "sweep.csv"
 RUN_COLUMNS = ["status", "end_time", "fall_time", "wall_time", "realtime_factor", "reason", "folder"]
@@ -191,26 +192,6 @@ class SweepResult:
     interrupted: bool           # stopped by the user (Ctrl-C) before all finished
 
 
-def _worker_main(tasks: Any, results: Any) -> None:
-    """A worker process: runs the variants it is given, one at a time, until it gets None."""
-    worker_setup()
-    while True:
-        task = tasks.get()
-        if task is None:
-            return
-        index, scenario, out, sets, controllers = task
-        results.put((index, run_variant(scenario, out, sets, controllers)))
-
-
-def _death(exitcode: int | None) -> str:
-    if exitcode is not None and exitcode < 0:
-        try:
-            return f"crashed ({signal.Signals(-exitcode).name})"
-        except ValueError:
-            return f"crashed (signal {-exitcode})"
-    return f"ended its process (exit status {exitcode})"
-
-
 def _last_time(folder: Path) -> str:
     """", after t = T s (the last row of result.csv)" from the variant's rows so far, or ""."""
     try:
@@ -226,38 +207,6 @@ def _last_time(folder: Path) -> str:
     except OSError:
         pass
     return ""
-
-
-@dataclass
-class _Worker:
-    context: Any
-    results: Any
-    tasks: Any = None
-    process: Any = None
-    variant: Variant | None = None
-    started: float = 0.0
-    folder: Path = field(default_factory=Path)
-
-    def start(self) -> None:
-        self.tasks = self.context.Queue()
-        self.process = self.context.Process(target=_worker_main, args=(self.tasks, self.results), daemon=True)
-        self.process.start()
-
-    def give(self, variant: Variant, task: tuple, folder: Path) -> None:
-        self.variant, self.started, self.folder = variant, wallclock.monotonic(), folder
-        self.tasks.put(task)
-
-    def stop(self, kill: bool = False) -> None:
-        if self.process is None:
-            return
-        if kill:
-            self.process.kill()
-        else:
-            self.tasks.put(None)
-        self.process.join(5)
-        if self.process.is_alive():
-            self.process.kill()
-            self.process.join(5)
 
 
 def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: list[str] | None = None,
@@ -286,22 +235,24 @@ def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: l
         if on_done is not None:
             on_done(variant, summary, len(rows), len(todo))
 
-    def lost(worker: _Worker, why: str) -> None:
+    def lost(worker: Worker, why: str) -> None:
         """The variant of a worker that died or hung: a failed summary in its folder and its table row."""
-        assert worker.variant is not None
-        summary = {"status": "failed", "reason": f"variant {worker.variant.folder}: the run {why}"
-                   f"{_last_time(worker.folder)}", "fall_time": None, "end_time": None, "wall_time": None,
+        assert worker.job is not None
+        variant: Variant = worker.job
+        folder = target / variant.folder
+        summary = {"status": "failed", "reason": f"variant {variant.folder}: the run {why}"
+                   f"{_last_time(folder)}", "fall_time": None, "end_time": None, "wall_time": None,
                    "metrics": {}}
         try:
-            (worker.folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         except OSError:
             pass
-        variant, worker.variant = worker.variant, None
+        worker.job = None
         finished(variant, summary)
 
     context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no inherited FMU state
     results = context.Queue()
-    pool = [_Worker(context, results) for _ in range(count)]
+    pool = [Worker(context, results, initializer="orchestrator.sweep:worker_setup") for _ in range(count)]
     waiting = list(todo)
 
     def drain(seconds: float) -> bool:
@@ -311,8 +262,8 @@ def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: l
         except queue.Empty:
             return False
         for worker in pool:
-            if worker.variant is not None and worker.variant.index == index:
-                variant, worker.variant = worker.variant, None
+            if worker.job is not None and worker.job.index == index:
+                variant, worker.job = worker.job, None
                 finished(variant, summary)
         return True
 
@@ -320,23 +271,22 @@ def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: l
         for worker in pool:
             worker.start()
         try:
-            while waiting or any(w.variant is not None for w in pool):
+            while waiting or any(w.job is not None for w in pool):
                 for worker in pool:
-                    if worker.variant is None and waiting:
+                    if worker.job is None and waiting:
                         variant = waiting.pop(0)
-                        folder = target / variant.folder
-                        worker.give(variant, (variant.index, str(scenario), str(folder), [*base, *variant.sets],
-                                              swaps), folder)
+                        worker.give(variant, variant.index, "orchestrator.sweep:run_variant",
+                                    (str(scenario), str(target / variant.folder), [*base, *variant.sets], swaps))
                 if drain(0.1):
                     continue
                 for worker in pool:
-                    if worker.variant is None:
+                    if worker.job is None:
                         continue
-                    if not worker.process.is_alive():
-                        while worker.variant is not None and drain(0.2):
+                    if not worker.alive():
+                        while worker.job is not None and drain(0.2):
                             pass  # what it (or another worker) reported before it went
-                        if worker.variant is not None:
-                            lost(worker, _death(worker.process.exitcode))
+                        if worker.job is not None:
+                            lost(worker, death(worker.process.exitcode))
                         worker.stop(kill=True)
                         worker.start()
                     elif timeout is not None and wallclock.monotonic() - worker.started > timeout:
@@ -347,7 +297,7 @@ def run_sweep(scenario: Path, axes: list[Axis], out: Path | None = None, sets: l
             interrupted = True
             waiting.clear()
             deadline = wallclock.monotonic() + 30.0
-            while any(w.variant is not None for w in pool) and wallclock.monotonic() < deadline:
+            while any(w.job is not None for w in pool) and wallclock.monotonic() < deadline:
                 drain(0.2)
     except KeyboardInterrupt:  # a second Ctrl-C while the running variants end: keep what finished
         interrupted = True

@@ -267,3 +267,17 @@ def test_multipliers_that_depend_on_the_step_are_flagged() -> None:
     _multipliers(fake(0.0), None, x, scale, smooth)
     assert smooth.spectral_radius == pytest.approx(0.8, abs=1e-9)
     assert smooth.jacobian_consistent is True and smooth.caution == ""
+
+
+def test_the_jacobian_on_worker_processes_is_bit_identical(tmp_path: Path) -> None:
+    """The biped with the 200 Hz controller: its columns evaluated on two workers (each restoring the saved
+    crossing from bytes) give exactly the numbers of one process."""
+    from orchestrator.orbit_run import analyse as analyse_command
+
+    scenario = ROOT / "scenarios/biped/prosthesis_s3.yaml"
+    sets = ["orbit.settle=4", "orbit.max_iterations=2"]
+    one = analyse_command(scenario, tmp_path / "one", sets, workers=1)
+    two = analyse_command(scenario, tmp_path / "two", sets, workers=2)
+    assert two["workers"] == 2 and one["workers"] == 1
+    for key in ("fixed_point", "eigenvalues", "perturbation_sweep", "newton", "residual", "verdict"):
+        assert one[key] == two[key], key
