@@ -1,6 +1,7 @@
 """The orbit analysis with a controller FMU from a foreign exporter: pd_knee's PD law written in Python and
 packaged by pythonfmu (tests/fmus/python_pd_knee/pd_knee.py), whose FMU state is saved and restored by pythonfmu's
-own fmi2GetFMUstate/fmi2SetFMUstate, dropped in for pd_knee.fmu on scenarios/biped/prosthesis_s3.yaml.
+own fmi2GetFMUstate/fmi2SetFMUstate (and serialized by its fmi2SerializeFMUstate for the orbit analysis' worker
+processes), dropped in for pd_knee.fmu on scenarios/biped/prosthesis_s3.yaml.
 
 The Python law repeats model.c's arithmetic operation for operation (the Table I functions in the order of the
 casadi-generated human_functions.c), so the closed loops are the same computation: the knee torque, the orbit
@@ -43,7 +44,7 @@ H = 0.005
 def _build(script: Path, out: Path, *project_files: Path) -> Path:
     """pythonfmu's builder (it packages the script with pythonfmu's prebuilt wrapper; nothing is compiled)."""
     done = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), *map(str, project_files),
-                           "-d", str(out), "--handle-state", "--no-variable-step"], capture_output=True, text=True)
+                           "-d", str(out), "--handle-state", "--serialize-state", "--no-variable-step"], capture_output=True, text=True)
     assert done.returncode == 0, f"pythonfmu build failed:\n{done.stdout}\n{done.stderr}"
     fmus = list(out.glob("*.fmu"))
     assert len(fmus) == 1, fmus
@@ -55,7 +56,7 @@ def python_knee(tmp_path_factory: pytest.TempPathFactory) -> Path:
     fmu = _build(SOURCE, tmp_path_factory.mktemp("python_pd_knee"))
     description = read_model_description(str(fmu))
     assert description.generationTool.startswith("PythonFMU")
-    assert description.coSimulation.canGetAndSetFMUstate
+    assert description.coSimulation.canGetAndSetFMUstate and description.coSimulation.canSerializeFMUstate
     assert not description.coSimulation.canHandleVariableCommunicationStepSize
     assert float(description.defaultExperiment.stepSize) == H
     return fmu
@@ -109,20 +110,26 @@ def test_the_python_law_gives_pd_knee_torque(tmp_path: Path, python_knee: Path, 
 
 
 def test_the_orbit_analysis_with_the_python_controller(tmp_path: Path, python_knee: Path, pd_knee: Path) -> None:
-    """`orbit` on prosthesis_s3: the same verdict, spectral radius and fixed point as with pd_knee.fmu."""
+    """`orbit` on prosthesis_s3: the same verdict, spectral radius and fixed point as with pd_knee.fmu, in one
+    process (the saved crossings through pythonfmu's fmi2GetFMUstate/fmi2SetFMUstate) and on two worker processes
+    (the crossings sent as bytes: its fmi2SerializeFMUstate/fmi2DeSerializeFMUstate)."""
     summaries = {}
-    for label, fmu in (("python", python_knee), ("pd_knee", pd_knee)):
+    for label, fmu, workers in (("pd_knee", pd_knee, 1), ("python", python_knee, 1), ("python_2", python_knee, 2)):
         out = tmp_path / label
-        assert main(["orbit", str(SCENARIO), "--controller", f"knee={fmu}", "--out", str(out)]) == 0
+        assert main(["orbit", str(SCENARIO), "--controller", f"knee={fmu}", "--out", str(out),
+                     "--workers", str(workers)]) == 0
         summaries[label] = json.loads((out / "orbit.json").read_text())
-    python, c = summaries["python"], summaries["pd_knee"]
+        assert summaries[label]["workers"] == workers and "workers_note" not in summaries[label]
+    c = summaries["pd_knee"]
     assert c["verdict"] == "stable"  # docs/orbit.md: pd_knee's P3 orbit, an approximate fixed point
-    assert python["verdict"] == c["verdict"] and python["approximate"] == c["approximate"]
-    assert abs(python["spectral_radius"] - c["spectral_radius"]) <= 1e-6
-    assert python["fixed_point"].keys() == c["fixed_point"].keys()
-    for name, value in c["fixed_point"].items():
-        assert abs(python["fixed_point"][name] - value) <= 1e-9 * max(1.0, abs(value)), name
-    assert python["map_evaluations"] == c["map_evaluations"]
+    for label in ("python", "python_2"):
+        python = summaries[label]
+        assert python["verdict"] == c["verdict"] and python["approximate"] == c["approximate"], label
+        assert abs(python["spectral_radius"] - c["spectral_radius"]) <= 1e-6, label
+        assert python["fixed_point"].keys() == c["fixed_point"].keys()
+        for name, value in c["fixed_point"].items():
+            assert abs(python["fixed_point"][name] - value) <= 1e-9 * max(1.0, abs(value)), (label, name)
+        assert python["map_evaluations"] == c["map_evaluations"], label
 
 
 def _section_map(tmp_path: Path, knee: Path) -> tuple[SectionMap, object]:
@@ -297,6 +304,13 @@ def _state_sequence(knee: _Knee) -> dict[str, tuple[float, float, float, int]]:
     out["second"] = knee.step(H, -0.25, 0.055, 1)
     mid = knee.slave.getFMUstate()  # previous sample: domain 1, phase 0.055, its error
     out["reference"] = knee.step(2 * H, -0.31, 0.060, 1)
+    saved_bytes = knee.slave.serializeFMUstate(mid)
+    knee.slave.setFMUstate(mid)
+    _excursion(knee, 2, 1, 0.058)
+    copy = knee.slave.deSerializeFMUstate(saved_bytes)  # as another process would restore it
+    knee.slave.setFMUstate(copy)
+    out["deserialized"] = knee.step(2 * H, -0.31, 0.060, 1)
+    knee.slave.freeFMUstate(copy)
     for key, (domain, phase), (angle, sigma, new_domain) in (
             ("restored", (1, 0.058), (-0.31, 0.060, 1)),  # the saved previous error, not the excursion's
             ("domain_change", (2, 0.058), (-0.31, 0.060, 2)),  # saved previous domain 1: the rate restarts
@@ -316,8 +330,9 @@ def _state_sequence(knee: _Knee) -> dict[str, tuple[float, float, float, int]]:
 
 def test_the_python_controller_state_carries_its_previous_sample(python_knee: Path, pd_knee: Path,
                                                                   forgetful_knee: Path) -> None:
-    """Through FMPy: a restored state brings back the previous sample's error, domain and phase and the first-step
-    flag (each restart rule is seen after a restore), with the same numbers as pd_knee.fmu; pythonfmu's default
+    """Through FMPy: a restored state (also one serialized and deserialized) brings back the previous sample's error,
+    domain and phase and the first-step flag (each restart rule is seen after a restore), with the same numbers as
+    pd_knee.fmu; pythonfmu's default
     FMU state (the variables alone) gets every one of them wrong."""
     runs = {}
     for label, fmu in (("python", python_knee), ("pd_knee", pd_knee), ("forgetful", forgetful_knee)):
@@ -330,11 +345,11 @@ def test_the_python_controller_state_carries_its_previous_sample(python_knee: Pa
     assert python["first"][1] == 0.0 and python["first"][3] == 1  # no previous sample
     assert python["second"][1] == (python["second"][0] - python["first"][0]) / H
     assert python["reference"][1] == (python["reference"][0] - python["second"][0]) / H != 0.0
-    assert python["restored"] == python["reference"]
+    assert python["restored"] == python["reference"] == python["deserialized"]
     assert python["domain_change"][1] == 0.0 and python["domain_change"][3] == 2
     assert python["phase_reset"][1] == 0.0
     assert python["first_again"][1] == 0.0
     assert python == runs["pd_knee"]
     assert forgetful["reference"] == python["reference"]  # the same law until a state is restored
-    for key in ("restored", "domain_change", "phase_reset", "first_again"):
+    for key in ("restored", "deserialized", "domain_change", "phase_reset", "first_again"):
         assert forgetful[key][1] != python[key][1], key

@@ -1,6 +1,6 @@
 """pd_knee's PD law (controller_src/pd_knee/model.c, the default rate_source 1) as a pythonfmu Co-Simulation FMU:
-a controller from a foreign exporter, whose FMU state is saved and restored by pythonfmu's own
-fmi2GetFMUstate/fmi2SetFMUstate (the orbit analysis needs it).
+a controller from a foreign exporter, whose FMU state is saved, restored and serialized by pythonfmu's own
+fmi2GetFMUstate/fmi2SetFMUstate/fmi2SerializeFMUstate (the orbit analysis needs them).
 
 The prosthetic knee tracks the human knee function of Table I for the current domain: theta_swk^d(sigma) in domain
 1 (HU, the prosthesis swings), theta_stk^d(sigma) in domain 2 (PR, standing on the prosthesis), sigma the phase
@@ -18,7 +18,8 @@ The arithmetic is the C one operation for operation (the Table I functions as th
 human_functions.c evaluates them, math.exp/cos/sin being the C library's), so the two FMUs give the same numbers
 bit for bit.
 
-Build: python -m pythonfmu build -f pd_knee.py -d DIR --handle-state --no-variable-step
+Build: python -m pythonfmu build -f pd_knee.py -d DIR --handle-state --serialize-state --no-variable-step
+(the state is a dict of numbers and flags, which pythonfmu serializes as JSON: exactly, floats written by repr).
 """
 
 from __future__ import annotations
