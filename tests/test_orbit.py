@@ -102,8 +102,10 @@ def _crossings(smap: SectionMap, n: int) -> list[tuple[float, np.ndarray]]:
 
 
 def test_restoring_a_saved_state_and_going_on_is_bit_identical(tmp_path: Path) -> None:
-    """The biped with the 200 Hz prosthesis controller (its held torque, its last sample) and a noisy, filtered,
-    delayed sensor chain on the knee angle (generator position, filter and delay memories)."""
+    """The biped with the 200 Hz prosthesis controller (its held torque) and a noisy, filtered, delayed sensor
+    chain on the knee angle (generator position, filter and delay memories). Its last sample rides along too,
+    but at a crossing the controller restarts its rate anyway (the domain changed): a controller that forgets
+    its own state is caught by tests/test_orbit_python_controller.py, which saves inside a step."""
     data = yaml.safe_load((ROOT / "scenarios/biped/prosthesis_s3.yaml").read_text())
     for key in ("plant", "controllers"):
         for entry in [data["plant"], *data["controllers"].values()]:
