@@ -8,21 +8,23 @@
  * - Restart policy (CVodeReInit, order 1, from the states in the variable array, with the last internal step
  *   size as the first): only after a discontinuity at the communication point. That is an input of the
  *   right-hand side changed since the last doStep (ModelState.cs_inputs; speed_cmd and walk act only through
- *   the human controller), the human controller's update at t changed its state or a time event of it is due
- *   at t, the last doStep ended on an event, the set of integrated states changes; and after initialization,
+ *   the human controller), the human controller's update at t changed its state (or reset its per-stride
+ *   states) or a time event of it is due at t, the last doStep ended on an event, the set of integrated states changes; and after initialization,
  *   fmi2SetFMUstate and fmi2GetFMUstate (ModelState.cs_restart). CVODE's history is not part of the FMU state:
  *   as a state taken and a state restored both restart, every continuation from an FMU state starts the same
  *   way and is bit-identical. Events inside a step (contact onset, end stops, the human controller's, falls)
  *   restart it at the root; stick/slip is no event here (the right-hand side is continuous across it). A fall
  *   with stop_on_fall ends the step with fmi2Discard at the fall time.
- * - CVODE integrates only the states that move: locked joints (q = qd = 0) and an unused drive train are left
- *   out, and of the energy accumulators those whose powers cannot be nonzero (plant_energies_in_use: 7 of 15
- *   without the powered knee and the socket); 25 of 43 states by default. The energy accumulators are
- *   integrated with the others but outside the error test (weight 0: nothing depends on them; the weights of
- *   the others are scaled so that the norms are those of the states alone) and outside the LU: the Newton
- *   system (linsys) is solved without the position rows and the accumulators' rows (an LU of 12 unknowns, not
- *   25); an accumulator's correction follows from the others'. So the powers cost no evaluation of their own
- *   (as CVODES quadratures they would cost one more per step).
+ * - CVODE integrates only the states that move: locked joints (q = qd = 0), an unused drive train and the human
+ *   controller's held per-stride values (derivative 0) are left out, and of the energy accumulators those whose
+ *   powers cannot be nonzero (plant_energies_in_use: 7 of 15 without the powered knee and the socket); 27 of 52
+ *   states by default. The energy accumulators are integrated with the others but outside the error test
+ *   (weight 0: nothing depends on them; the weights of the others are scaled so that the norms are those of the
+ *   states alone) and outside the LU; the human controller's two floor points (derivative -qd.trunk_x) are
+ *   outside the error test too (their error is q.trunk_x's). The Newton system (linsys) is solved without the
+ *   position rows (the floor points' among them) and the accumulators' rows (an LU of 12 unknowns, not 27); an
+ *   accumulator's correction follows from the others'. So the powers cost no evaluation of their own (as
+ *   CVODES quadratures they would cost one more per step).
  * - CVODE's vectors use the plant's own serial vector operations (vector_ops.c: Debian's SUNDIALS archives are
  *   built without optimization), bit-identical to SUNDIALS'.
  */
@@ -61,20 +63,23 @@ typedef struct {
     int n;                /* number of integrated states */
     int index[NX];        /* full-state index of each integrated state */
     int ne;               /* of which the last ne are energy accumulators (the others come first) */
-    double weight_scale;  /* sqrt(n / (n - ne)): the error weights of the states that are not accumulators */
+    int nf;               /* and the nf before them the human controller's floor points (outside the error test) */
+    double weight_scale;  /* sqrt(n / (n - nf - ne)): the error weights of the states in the error test */
     double rel_tol;
     double full[NX];      /* scratch: the full state around the integrated ones */
     FmuInstance *inst;
     PlantInputs inputs; /* the instance's inputs, read once per doStep (they hold during it) */
-    /* The Newton system (I - gamma J) d = b (see linsys): the position rows pos_row[i] (q of a joint) with
-       their velocity columns vel_col[i], the other m unknowns keep[] (nq = 0: none eliminated), and the LU
-       factors of the reduced matrix */
-    int nq, m, pos_row[NJ], vel_col[NJ], keep[NX];
+    /* The Newton system (I - gamma J) d = b (see linsys): the position rows pos_row[i] (q of a joint, or a human
+       floor point) with their velocity columns vel_col[i] and the row's entry there pos_coef[i] (1, or -1 for a
+       floor point), the other m unknowns keep[] (nq = 0: none eliminated), and the LU factors of the reduced
+       matrix */
+    int nq, m, pos_row[NJ + NXH], vel_col[NJ + NXH], keep[NX];
+    double pos_coef[NJ + NXH];
     double gamma, lu[NX * NX], inverse_pivot[NX], rhs_red[NX]; /* lu: row-major, m x m */
     int pivots[NX];
     /* J's entries that linsys and ls_solve read, gathered contiguous: jq[i * m + r] = J[keep[r], pos_row[i]]
        (the position columns), jk[k * m + r] = J[keep[r], keep[k]] (the reduced system's) */
-    double jq[NJ * NX], jk[NX * NX];
+    double jq[(NJ + NXH) * NX], jk[NX * NX];
     /* the accumulators' rows of J without their zeros (most powers depend on a few states, and the ground's
        are 0 in swing): row e has je_value[i], je_column[i] for i from je_start[e] to je_start[e + 1] */
     int je_start[NE + 1], je_column[NE * NX];
@@ -144,13 +149,16 @@ static int roots(realtype t, N_Vector y, realtype *g, void *user_data) {
     return 0;
 }
 
-/* The error weights (CVodeWFtolerances): those CVodeSVtolerances would set for every state but the energy
-   accumulators, scaled by weight_scale, and 0 for the accumulators. */
+/* The error weights (CVodeWFtolerances): those CVodeSVtolerances would set for every state but the human
+   controller's floor points and the energy accumulators, scaled by weight_scale, and 0 for those. A floor point
+   relative to the trunk moves as -q.trunk_x (its derivative is -qd.trunk_x), so its integration error is that of
+   q.trunk_x, which the test controls: as when the SLIP read q.trunk_x minus an absolute foot position, the error
+   test is that of the chain's states. */
 static int weights(N_Vector y, N_Vector ewt, void *user_data) {
     const CvodeWork *w = (const CvodeWork *)user_data;
     const double *yv = NV_DATA_S(y), *atol = NV_DATA_S(w->abstol);
     double *wv = NV_DATA_S(ewt);
-    int k, controlled = w->n - w->ne;
+    int k, controlled = w->n - w->nf - w->ne;
     for (k = 0; k < w->n; k++) {
         double tol = w->rel_tol * fabs(yv[k]) + atol[k];
         if (k >= controlled) {
@@ -207,8 +215,10 @@ static int jacobian(CvodeWork *w, realtype t, N_Vector y, N_Vector fy, N_Vector 
 /* CVODE's Newton matrix I - gamma J, reduced. The position rows of J are dq/dt = qd (plant.c: exactly 1 at
    the joint's velocity, 0 elsewhere), so d_q = b_q + gamma d_qd, and the other m = n - nq unknowns solve
    S d' = b' with S = I - gamma J' - gamma^2 J'_q (J'_q: J's position columns moved to the velocity columns)
-   and b' = b + gamma J'_q b_q; its LU costs (m/n)^3 of the full one (12 of 18 unknowns: 0.3). Should the
-   position rows of the Jacobian not be of that form, the full matrix is factored. */
+   and b' = b + gamma J'_q b_q; its LU costs (m/n)^3 of the full one (12 of 20 unknowns: 0.2). The human
+   controller's floor points are position rows too, with -1 (their derivative is -qd.trunk_x): d = b - gamma
+   d_qd, their columns moved with the factor -1. Should the position rows of the Jacobian not be of that form,
+   the full matrix is factored. */
 static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype jok, booleantype *jcur,
                   realtype gamma, void *user_data, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
     CvodeWork *w = (CvodeWork *)user_data;
@@ -223,23 +233,32 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
         *jcur = SUNTRUE;
     }
     if (!w->structure_ok) { /* once per Jacobian: a setup with the same Jacobian only changes gamma */
-        /* the position rows and their velocity columns (select_states lists q and qd of the same joints) */
+        /* the position rows and their velocity columns (select_states lists q and qd of the same joints, and
+           qd.trunk_x with the floor points) */
         w->nq = 0;
         memset(is_pos, 0, sizeof is_pos);
         for (i = 0; i < n; i++) {
-            int j = w->index[i] - X_Q;
+            int j = w->index[i] - X_Q, h = w->index[i] - X_H, velocity = -1;
+            double coef = 1.0;
             if (j >= 0 && j < NJ) {
-                for (k = 0; k < n && w->index[k] != X_QD + j; k++) continue;
-                if (k == n) break; /* no velocity state: no elimination (the check below) */
-                w->pos_row[w->nq] = i;
-                w->vel_col[w->nq++] = k;
-                is_pos[i] = 1;
+                velocity = X_QD + j;
+            } else if (h >= XH_FIRST_FLOOR && h < NXH) {
+                velocity = X_QD + J_TRUNK_X;
+                coef = -1.0;
+            } else {
+                continue;
             }
+            for (k = 0; k < n && w->index[k] != velocity; k++) continue;
+            if (k == n) break; /* no velocity state: no elimination (the check below) */
+            w->pos_row[w->nq] = i;
+            w->vel_col[w->nq] = k;
+            w->pos_coef[w->nq++] = coef;
+            is_pos[i] = 1;
         }
         if (i < n) w->nq = 0;
         for (i = 0; i < w->nq; i++)
             for (c = 0; c < n; c++)
-                if (J[c * n + w->pos_row[i]] != (c == w->vel_col[i] ? 1.0 : 0.0)) w->nq = 0;
+                if (J[c * n + w->pos_row[i]] != (c == w->vel_col[i] ? w->pos_coef[i] : 0.0)) w->nq = 0;
         if (w->nq == 0) memset(is_pos, 0, sizeof is_pos);
         w->m = 0;
         for (i = 0; i < n - w->ne; i++) /* the accumulators' rows: after the others (ls_solve) */
@@ -272,7 +291,8 @@ static int linsys(realtype t, N_Vector y, N_Vector fy, SUNMatrix A, booleantype 
         for (i = 0; i < w->nq; i++) {
             const double *jc = w->jq + i * m;
             int col = w->red[w->vel_col[i]];
-            for (r = 0; r < m; r++) w->lu[r * m + col] -= gamma * gamma * jc[r];
+            double g2 = gamma * gamma * w->pos_coef[i];
+            for (r = 0; r < m; r++) w->lu[r * m + col] -= g2 * jc[r];
         }
     }
     w->gamma = gamma;
@@ -372,7 +392,8 @@ static int ls_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, rea
     }
     lu_solve(w->lu, m, w->pivots, w->inverse_pivot, z);
     for (r = 0; r < m; r++) xv[w->keep[r]] = z[r];
-    for (i = 0; i < w->nq; i++) xv[w->pos_row[i]] = bv[w->pos_row[i]] + w->gamma * xv[w->vel_col[i]];
+    for (i = 0; i < w->nq; i++)
+        xv[w->pos_row[i]] = bv[w->pos_row[i]] + w->gamma * w->pos_coef[i] * xv[w->vel_col[i]];
     /* an accumulator's row of (I - gamma J) d = b: d_e = b_e + gamma J_e d (J's accumulator columns are 0) */
     for (i = 0; i < w->ne; i++) {
         double s = 0.0;
@@ -434,7 +455,9 @@ void plant_cs_free(FmuInstance *inst) {
 /* The integrated states: the joints that are not locked, the foot points' deformations, the fall points'
    deformations only while they can matter (point below FALL_POINT_BAND or deformation not yet relaxed to
    exactly zero: out of contact a zero deformation stays zero), the drive train of the powered knee, the human
-   controller's filters, and last the energy accumulators in use. */
+   controller's filters and its two floor points, and last the energy accumulators in use. The human
+   controller's held per-stride values (K_thrust, x~_cyc, the accelerate force: derivative 0) are not integrated:
+   they keep their values in CvodeWork.full, and change only at events, where CVODE restarts. */
 #define FALL_POINT_BAND 0.05
 typedef char check_signature_bits[(NX <= 64) ? 1 : -1];
 static int select_states(const PlantParams *p, const double *x, const PlantOutputs *o, int index[NX]) {
@@ -455,8 +478,12 @@ static int select_states(const PlantParams *p, const double *x, const PlantOutpu
         index[n++] = X_GEAR;
         index[n++] = X_ROTOR;
     }
-    if (p->human_enabled)
-        for (c = 0; c < NXH; c++) index[n++] = X_H + c;
+    if (p->human_enabled) {
+        /* the reference filters; the per-stride values held between events (derivative 0) are not integrated,
+           the floor points are, but outside the error test (CvodeWork.nf, just before the accumulators) */
+        for (c = 0; c < XH_FIRST_HELD; c++) index[n++] = X_H + c;
+        for (c = XH_FIRST_FLOOR; c < NXH; c++) index[n++] = X_H + c;
+    }
     { /* the energy accumulators last (CvodeWork.ne) */
         int energy[NE], ne = plant_energies_in_use(p, energy), e;
         for (e = 0; e < ne; e++) index[n++] = X_E + energy[e];
@@ -493,7 +520,8 @@ static CvodeWork *work(FmuInstance *inst, const double *x) {
         int energy[NE];
         w->ne = plant_energies_in_use(&inst->s.m.params, energy);
     }
-    w->weight_scale = sqrt((double)n / (double)(n - w->ne));
+    w->nf = inst->s.m.params.human_enabled ? NXH - XH_FIRST_FLOOR : 0;
+    w->weight_scale = sqrt((double)n / (double)(n - w->nf - w->ne));
     if (!w->y || !w->abstol || !w->tmp) goto fail;
     /* before CVodeInit: CVODE's own vectors are clones of y */
     vector_ops_install(w->y);
@@ -629,7 +657,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     ModelState *m = &inst->s.m;
     realtype hlast = 0.0, hnext = 0.0, tn, tret;
     double tend = t + h, margin = END_MARGIN * fmax(1.0, fabs(tend)), dx[NX], x[NX], u[CS_N_INPUTS];
-    int flag, terminate = 0, restarts = 0, time_event, ended_on_event = 0, going_on;
+    int flag, terminate = 0, restarts = 0, time_event, ended_on_event = 0, going_on, states_reset;
     HumanWalkState human_before;
     fmi2Status status;
     PlantInputs inputs; /* they hold during the doStep */
@@ -644,8 +672,18 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
        first; a time event at t is a discontinuity (a kink in the references) even when nothing changes */
     time_event = m->human_next_event <= t + TIME_EVENT_MARGIN * fmax(1.0, fabs(t));
     memcpy(&human_before, &m->human, sizeof human_before);
-    if ((outputs_here(inst, x) ? plant_human_update_from(inst, outputs_here(inst, x)) : plant_human_update(inst, x)) < 0)
-        return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
+    {
+        const PlantOutputs *here = outputs_here(inst, x);
+        double x_before[NX];
+        memcpy(x_before, x, sizeof x_before);
+        if ((here ? plant_human_update_from(inst, here, x) : plant_human_update(inst, x)) < 0)
+            return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
+        states_reset = memcmp(x_before, x, sizeof x_before) != 0;
+        if (states_reset) { /* the human controller reset its per-stride states */
+            plant_write_states(inst, x);
+            inst->s.outputs_stale = 1;
+        }
+    }
     if (stalled_just_now(inst)) { /* the human controller's stall time event was due at t: the fall is at t */
         if (plant_evaluate_at(inst, t, x, dx, &o) != 0)
             return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", t);
@@ -654,7 +692,8 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
     }
     plant_read_inputs(inst, &inputs);
     rhs_inputs(&inputs, u);
-    going_on = !time_event && memcmp(&human_before, &m->human, sizeof human_before) == 0 && may_continue(inst, x, u);
+    going_on = !time_event && !states_reset && memcmp(&human_before, &m->human, sizeof human_before) == 0 &&
+               may_continue(inst, x, u);
     if (going_on) {
         /* go on with CVODE's history (it may already have stepped past t); a changed next time event
            needs a restart only if CVODE is already past it */
@@ -709,7 +748,7 @@ fmi2Status model_do_step(FmuInstance *inst, fmi2Real t, fmi2Real h) {
         if (plant_evaluate_at(inst, tev, w->full, dx, &o) != 0)
             return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", tev);
         plant_check_fall(inst, &o, &terminate);
-        if (!terminate && plant_human_update_from(inst, &o) < 0)
+        if (!terminate && plant_human_update_from(inst, &o, w->full) < 0) /* its resets into w->full */
             return fmu_error(inst, "fmi2DoStep: the right-hand side is not finite at t = %.9g", tev);
         if (!terminate && stalled_just_now(inst)) plant_check_fall(inst, &o, &terminate);
         if (terminate) return fell_at(inst, w->full, tev);

@@ -1,9 +1,21 @@
-/* Data of the human controller (human_walk.c): plain structs, part of PlantParams and of the FMU state. */
+/* Data of the human controller (human_walk.c): plain structs, part of PlantParams and of the FMU state, and the
+   layout of its continuous states. */
 #ifndef HUMAN_TYPES_H
 #define HUMAN_TYPES_H
 
-/* Continuous states: eq. 1 filters of the trunk angle theta_t and the absolute hip angle theta_h. */
-enum { XH_TRUNK, XH_TRUNK_RATE, XH_HIP, XH_HIP_RATE, NXH };
+/* Continuous states (model.yaml human.*): the eq. 1 filters of the trunk angle theta_t and the absolute hip
+   angle theta_h; then what the controller carries from stride to stride, set at its events from the state there
+   (a Poincare map perturbs the continuous states: these must be among them, or they ride along unperturbed):
+   the thrust gain K_thrust (eq. 2) and the stride estimate x~_cyc (reset at each residual heel strike), the
+   accelerate/brake force of the step (reset there too), all with derivative 0; and two floor points relative
+   to the trunk's x (q.trunk_x), so that they return along a steady walk: the intact SLIP foot x_p0 (reset at
+   each intact touchdown) and the last residual heel strike (reset at each), derivative -qd.trunk_x (a point
+   fixed on the floor). */
+enum { XH_TRUNK, XH_TRUNK_RATE, XH_HIP, XH_HIP_RATE, XH_THRUST_GAIN, XH_STRIDE_ESTIMATE, XH_ACCEL_FORCE,
+       XH_INTACT_FOOT, XH_STRIKE, NXH };
+/* The first of them held constant between events (derivative 0), and the first floor point. */
+#define XH_FIRST_HELD XH_THRUST_GAIN
+#define XH_FIRST_FLOOR XH_INTACT_FOOT
 /* Event indicators: intact touchdown, SLIP lift-off, residual foot clearance and strike. */
 enum { ZH_TOUCHDOWN, ZH_LIFTOFF, ZH_FOOT_CLEAR, ZH_FOOT_STRIKE, NZH };
 
@@ -38,26 +50,26 @@ typedef struct {
     int trunk_inverse;            /* trunk rotation joint follows its reference (inverse mode) */
 } HumanParams;
 
+/* The discrete state: the state machine, the times its guards and templates count from, the intent's samples,
+   counters, flags and the outputs' bookkeeping. What is set from the continuous state and carried into the next
+   stride's dynamics is not here but in the states above (docs/plant.md, The human controller's states). */
 typedef struct {
     int top, residual, intact;
     double top_entry, residual_entry, intact_entry; /* entry times (s) */
     int hip_template;
     double template_start;        /* time the current hip template started (s) */
-    double cycle_time_estimate;   /* t~_cyc (s) */
+    double cycle_time_speed;      /* t~_cyc = x~_cyc / this: the intended speed where t~_cyc was last set (m/s) */
     int slowing_strides;          /* strides of slowing down since walk ended */
     int start_strides_left;       /* residual strides left at human.start.min_speed after a start from standing */
-    double stride_estimate;       /* x~_cyc (m) */
     double speed_at_last_strike;  /* v_i at the previous residual heel strike */
     double speed_target, speed_target_previous;
-    double k_thrust, accel_force; /* K_thrust and the accelerate/brake force of this step */
-    double k_slip, c_slip, x_foot_intact; /* SLIP stiffness, damping, floor coordinate x_p0 */
     int foot_airborne;            /* the residual foot cleared the ground since its last strike */
     int residual_strikes;
-    double last_strike_time, last_strike_x; /* residual heel strikes */
+    double last_strike_time;      /* the last residual heel strike (its x: the state XH_STRIKE) */
     double stride_length, stride_time, cycle_speed;
     int intact_touchdowns;
     int stalled;                  /* walking, no residual heel strike for stall_time: the gait has failed */
-    double last_touchdown_time, last_touchdown_x;
+    double last_touchdown_time, last_touchdown_x; /* the last intact touchdown (absolute x: for v_cyc only) */
 } HumanWalkState;
 
 #endif

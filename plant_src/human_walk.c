@@ -30,10 +30,16 @@ static const Template TEMPLATES[] = {
 
 double human_touchdown_height(const HumanParams *hp) { return hp->leg_length * cos(hp->attack_angle); }
 
-double human_rough_hip(const HumanWalkState *s, double t) {
+double human_cycle_time(const HumanWalkState *s, const double xh[NXH]) {
+    return xh[XH_STRIDE_ESTIMATE] / s->cycle_time_speed;
+}
+
+double human_rough_hip(const HumanWalkState *s, const double xh[NXH], double t) {
     const Template *tp = &TEMPLATES[s->hip_template];
-    double u = (t - s->template_start) / s->cycle_time_estimate;
+    double u;
     int k;
+    if (tp->n == 1) return tp->hip_deg[0] * DEG; /* constant (standing): no cycle time needed */
+    u = (t - s->template_start) / human_cycle_time(s, xh);
     if (u <= tp->s[0]) return tp->hip_deg[0] * DEG;
     for (k = 1; k < tp->n; k++) {
         if (u < tp->s[k]) {
@@ -52,11 +58,13 @@ int human_state_code(const HumanWalkState *s) {
     return s->top == HUMAN_STAND ? 0 : 100 + 10 * s->residual + s->intact;
 }
 
-static void set_slip(const HumanParams *hp, HumanWalkState *s) {
-    double contact = hp->slip_contact_fraction * s->cycle_time_estimate;
+/* SLIP stiffness k_p and damping c_p from the estimated contact time (a fraction of t~_cyc). */
+static void slip_gains(const HumanParams *hp, const HumanWalkState *s, const double xh[NXH], double *k_slip,
+                       double *c_slip) {
+    double contact = hp->slip_contact_fraction * human_cycle_time(s, xh);
     double omega = 2.0 * PI / (contact * sqrt(1.0 - hp->slip_zeta * hp->slip_zeta));
-    s->k_slip = hp->trunk_mass * omega * omega;
-    s->c_slip = 2.0 * hp->slip_zeta * sqrt(s->k_slip * hp->trunk_mass);
+    *k_slip = hp->trunk_mass * omega * omega;
+    *c_slip = 2.0 * hp->slip_zeta * sqrt(*k_slip * hp->trunk_mass);
 }
 
 static void start_template(HumanWalkState *s, int template_id, double t) {
@@ -67,36 +75,35 @@ static void start_template(HumanWalkState *s, int template_id, double t) {
 void human_walk_start(const HumanParams *hp, HumanWalkState *s, double t, int walking, double speed,
                       const double q[NJ], const ResidualFoot *foot, double xh[NXH]) {
     double v = speed > 0.1 ? speed : 0.1;
-    s->stride_estimate = hp->stride_initial;
-    s->cycle_time_estimate = s->stride_estimate / v;
+    xh[XH_STRIDE_ESTIMATE] = hp->stride_initial;
+    s->cycle_time_speed = v;
     s->slowing_strides = 0;
     s->start_strides_left = 0;
-    s->k_thrust = hp->k_thrust_initial;
-    s->accel_force = 0.0;
+    xh[XH_THRUST_GAIN] = hp->k_thrust_initial;
+    xh[XH_ACCEL_FORCE] = 0.0;
     s->speed_at_last_strike = s->speed_target = s->speed_target_previous = walking ? speed : 0.0;
     s->top_entry = s->residual_entry = s->intact_entry = t;
     s->residual_strikes = walking ? 1 : 0;
     s->last_strike_time = t;
-    s->last_strike_x = foot->heel_x;
+    xh[XH_STRIKE] = foot->heel_x - q[J_TRUNK_X];
     s->stride_length = s->stride_time = s->cycle_speed = 0.0;
     s->intact_touchdowns = 0;
     s->stalled = 0;
     s->last_touchdown_time = t;
     s->last_touchdown_x = q[J_TRUNK_X];
     s->foot_airborne = 0;
-    set_slip(hp, s);
     if (walking) {
         /* The cyclic start of section 5.1: the residual heel has just struck, the intact leg trails. */
         double y = q[J_TRUNK_Y] < hp->leg_length ? q[J_TRUNK_Y] : hp->leg_length;
         s->top = HUMAN_WALK;
         s->residual = RESIDUAL_CYCLE;
         s->intact = INTACT_DOUBLE_SUPPORT;
-        s->x_foot_intact = q[J_TRUNK_X] - sqrt(hp->leg_length * hp->leg_length - y * y);
+        xh[XH_INTACT_FOOT] = -sqrt(hp->leg_length * hp->leg_length - y * y);
         start_template(s, TEMPLATE_CYCLE, t);
     } else {
         s->top = HUMAN_STAND;
         s->residual = s->intact = 0;
-        s->x_foot_intact = q[J_TRUNK_X];
+        xh[XH_INTACT_FOOT] = 0.0;
         start_template(s, TEMPLATE_STAND, t);
     }
     /* walking: the references start where the body is; standing: at the (zero) standing references */
@@ -106,15 +113,18 @@ void human_walk_start(const HumanParams *hp, HumanWalkState *s, double t, int wa
     xh[XH_HIP_RATE] = 0.0;
 }
 
-/* SLIP geometry and force along the leg (positive when compressed). */
-static double slip_force(const HumanWalkState *s, double leg_length, const double q[NJ], const double qd[NJ],
-                         double *xp, double *yp, double *lp) {
-    double rate;
-    *xp = q[J_TRUNK_X] - s->x_foot_intact;
+/* SLIP geometry and force along the leg (positive when compressed); k_slip (may be NULL) receives k_p. The trunk's
+   x relative to the foot, q.trunk_x - x_p0, is minus the state XH_INTACT_FOOT. */
+static double slip_force(const HumanParams *hp, const HumanWalkState *s, const double q[NJ], const double qd[NJ],
+                         const double xh[NXH], double *xp, double *yp, double *lp, double *k_slip) {
+    double rate, k, c;
+    slip_gains(hp, s, xh, &k, &c);
+    if (k_slip) *k_slip = k;
+    *xp = -xh[XH_INTACT_FOOT];
     *yp = q[J_TRUNK_Y];
     *lp = sqrt(*xp * *xp + *yp * *yp);
     rate = (*xp * qd[J_TRUNK_X] + *yp * qd[J_TRUNK_Y]) / *lp;
-    return s->k_slip * (leg_length - *lp) - s->c_slip * rate;
+    return k * (hp->leg_length - *lp) - c * rate;
 }
 
 static int intact_in_stance(const HumanWalkState *s) {
@@ -124,22 +134,26 @@ static int intact_in_stance(const HumanWalkState *s) {
 void human_walk_action(const HumanParams *hp, const HumanWalkState *s, double t, const double q[NJ],
                        const double qd[NJ], const double xh[NXH], HumanAction *a, double dxh[NXH],
                        double *slip_force_out) {
-    double delay, gain, fx = 0.0, fy = 0.0, fp = 0.0;
+    double delay, gain, cycle_time, fx = 0.0, fy = 0.0, fp = 0.0;
     double trunk_ref, trunk_rate, trunk_acc, hip_rel, hip_rel_rate, stiffness;
     int j;
     for (j = 0; j < NJ; j++) a->tau[j] = a->qdd_ref[j] = 0.0;
 
     /* eq. 1: 4 zeta^2 q_rr = qdd_r t_d^2 + 4 zeta^2 qd_r t_d + 4 zeta^2 q_r */
-    delay = s->top == HUMAN_WALK ? hp->reference_delay_fraction * s->cycle_time_estimate : hp->reference_delay_stand;
+    cycle_time = s->top == HUMAN_WALK ? human_cycle_time(s, xh) : 0.0;
+    delay = s->top == HUMAN_WALK ? hp->reference_delay_fraction * cycle_time : hp->reference_delay_stand;
     /* the passive knee's swing takes about the same time at any cadence: at short cycles the hip swings
        (and the knee extends) earlier in the cycle, so that the knee is straight before the heel strikes */
-    if (s->top == HUMAN_WALK && s->cycle_time_estimate < hp->reference_delay_cycle_ref)
-        delay *= s->cycle_time_estimate / hp->reference_delay_cycle_ref;
+    if (s->top == HUMAN_WALK && cycle_time < hp->reference_delay_cycle_ref)
+        delay *= cycle_time / hp->reference_delay_cycle_ref;
     gain = 4.0 * hp->reference_zeta * hp->reference_zeta / (delay * delay);
     dxh[XH_TRUNK] = xh[XH_TRUNK_RATE];
     dxh[XH_TRUNK_RATE] = gain * (human_rough_trunk(hp, s) - xh[XH_TRUNK] - delay * xh[XH_TRUNK_RATE]);
     dxh[XH_HIP] = xh[XH_HIP_RATE];
-    dxh[XH_HIP_RATE] = gain * (human_rough_hip(s, t) - xh[XH_HIP] - delay * xh[XH_HIP_RATE]);
+    dxh[XH_HIP_RATE] = gain * (human_rough_hip(s, xh, t) - xh[XH_HIP] - delay * xh[XH_HIP_RATE]);
+    /* held between events; the floor points stay where they are while the trunk moves */
+    dxh[XH_THRUST_GAIN] = dxh[XH_STRIDE_ESTIMATE] = dxh[XH_ACCEL_FORCE] = 0.0;
+    dxh[XH_INTACT_FOOT] = dxh[XH_STRIKE] = -qd[J_TRUNK_X];
 
     trunk_ref = xh[XH_TRUNK];
     trunk_rate = xh[XH_TRUNK_RATE];
@@ -162,8 +176,8 @@ void human_walk_action(const HumanParams *hp, const HumanWalkState *s, double t,
         fy = 0.5 * hp->body_mass * hp->gravity;
         fx = -hp->stand_brake * qd[J_TRUNK_X];
     } else if (intact_in_stance(s)) {
-        double xp, yp, lp, lift_deficit;
-        fp = slip_force(s, hp->leg_length, q, qd, &xp, &yp, &lp);
+        double xp, yp, lp, lift_deficit, k_slip;
+        fp = slip_force(hp, s, q, qd, xh, &xp, &yp, &lp, &k_slip);
         if (fp > 0.0) {
             fx = fp * xp / lp;
             fy = fp * yp / lp;
@@ -171,13 +185,13 @@ void human_walk_action(const HumanParams *hp, const HumanWalkState *s, double t,
         if (s->residual == RESIDUAL_STOP) {
             fx -= hp->stand_brake * qd[J_TRUNK_X]; /* the additional brake of the stop step */
         } else {
-            fx += s->k_thrust * s->speed_target * s->speed_target + s->accel_force;
+            fx += xh[XH_THRUST_GAIN] * s->speed_target * s->speed_target + xh[XH_ACCEL_FORCE];
         }
         lift_deficit = hp->lift_speed - s->speed_target + (s->residual == RESIDUAL_STOP ? hp->stop_lift_speed : 0.0);
         if (lift_deficit > 0.0) {
             double angle = atan2(xp, yp);
             double shape = cos(PI * angle / (2.0 * hp->attack_angle));
-            if (shape > 0.0 && fabs(angle) < hp->attack_angle) fy += hp->lift_gain * s->k_slip * lift_deficit * shape;
+            if (shape > 0.0 && fabs(angle) < hp->attack_angle) fy += hp->lift_gain * k_slip * lift_deficit * shape;
         }
     }
     a->tau[J_TRUNK_X] = fx;
@@ -189,11 +203,11 @@ void human_walk_action(const HumanParams *hp, const HumanWalkState *s, double t,
 }
 
 void human_walk_indicators(const HumanParams *hp, const HumanWalkState *s, const double q[NJ],
-                           const double qd[NJ], const ResidualFoot *foot, double z[NZH]) {
+                           const double qd[NJ], const double xh[NXH], const ResidualFoot *foot, double z[NZH]) {
     z[ZH_TOUCHDOWN] = q[J_TRUNK_Y] - human_touchdown_height(hp);
     if (intact_in_stance(s)) {
         double xp, yp, lp;
-        z[ZH_LIFTOFF] = slip_force(s, hp->leg_length, q, qd, &xp, &yp, &lp);
+        z[ZH_LIFTOFF] = slip_force(hp, s, q, qd, xh, &xp, &yp, &lp, NULL);
     } else {
         z[ZH_LIFTOFF] = 1.0;
     }
@@ -209,9 +223,11 @@ static void report(void (*log)(void *, const char *), void *context, double t, c
     log(context, message);
 }
 
-/* Residual heel strike: stride bookkeeping, thrust update (eq. 2), next step's estimates. */
-static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, double t, double speed, double heel_x) {
-    double stride = heel_x - s->last_strike_x, period = t - s->last_strike_time;
+/* Residual heel strike: stride bookkeeping, thrust update (eq. 2), next step's estimates. heel is the heel's x
+   relative to the trunk's, and so is the last strike's x, XH_STRIKE: their difference is the stride. */
+static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, double xh[NXH], double t, double speed,
+                                 double heel) {
+    double stride = heel - xh[XH_STRIKE], period = t - s->last_strike_time;
     if (s->residual == RESIDUAL_CYCLE && period > 0.0 && stride > 0.0) {
         double v_target, v_x, delta_energy;
         s->stride_length = stride;
@@ -227,27 +243,29 @@ static void residual_heel_strike(const HumanParams *hp, HumanWalkState *s, doubl
             double v_tracked = hp->accelerate_once && v_target > s->speed_target_previous &&
                                        s->speed_target_previous > 0.05 ? s->speed_target_previous : v_target;
             delta_energy = 0.5 * hp->body_mass * (v_tracked * v_tracked - v_x * v_x);
-            s->k_thrust += hp->k_thrust_adaptation * delta_energy / (0.5 * s->stride_estimate * v_target * v_target);
-            if (s->k_thrust < 0.0) s->k_thrust = 0.0;
-            if (s->k_thrust > hp->k_thrust_max) s->k_thrust = hp->k_thrust_max;
+            xh[XH_THRUST_GAIN] += hp->k_thrust_adaptation * delta_energy /
+                                  (0.5 * xh[XH_STRIDE_ESTIMATE] * v_target * v_target);
+            if (xh[XH_THRUST_GAIN] < 0.0) xh[XH_THRUST_GAIN] = 0.0;
+            if (xh[XH_THRUST_GAIN] > hp->k_thrust_max) xh[XH_THRUST_GAIN] = hp->k_thrust_max;
         }
         /* accelerate or brake when the target changes: the work of one intact stance */
-        s->accel_force = 0.5 * hp->body_mass * (v_target * v_target - s->speed_target_previous * s->speed_target_previous) /
-                         (0.5 * s->stride_estimate);
-        s->stride_estimate += hp->stride_adaptation * (stride - s->stride_estimate);
+        xh[XH_ACCEL_FORCE] = 0.5 * hp->body_mass *
+                             (v_target * v_target - s->speed_target_previous * s->speed_target_previous) /
+                             (0.5 * xh[XH_STRIDE_ESTIMATE]);
+        xh[XH_STRIDE_ESTIMATE] += hp->stride_adaptation * (stride - xh[XH_STRIDE_ESTIMATE]);
     } else {
-        s->accel_force = 0.0;
+        xh[XH_ACCEL_FORCE] = 0.0;
         if (s->speed_target <= 0.0) s->speed_target = s->speed_target_previous = speed;
     }
     s->speed_at_last_strike = speed;
     s->last_strike_time = t;
-    s->last_strike_x = heel_x;
+    xh[XH_STRIKE] = heel;
     s->residual_strikes++;
     /* t~_cyc from v_target, the mean intended speed of the last two strikes (as for eq. 2): a step of v_i
        then shortens the template, the filter and the SLIP period over two strides instead of at once,
-       while the body speed follows only over several strides */
-    s->cycle_time_estimate = s->stride_estimate / (s->speed_target > 0.1 ? s->speed_target : (speed > 0.1 ? speed : 0.1));
-    set_slip(hp, s);
+       while the body speed follows only over several strides. t~_cyc = x~_cyc / cycle_time_speed (and the
+       SLIP's stiffness and damping from it) is computed from the state x~_cyc where it is used. */
+    s->cycle_time_speed = s->speed_target > 0.1 ? s->speed_target : (speed > 0.1 ? speed : 0.1);
 }
 
 static double earliest_future(double t, double candidate, double current) {
@@ -255,8 +273,8 @@ static double earliest_future(double t, double candidate, double current) {
 }
 
 int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int walk, double speed,
-                     const double q[NJ], const double qd[NJ], const ResidualFoot *foot, double *next_event,
-                     void (*log)(void *context, const char *message), void *log_context) {
+                     const double q[NJ], const double qd[NJ], const ResidualFoot *foot, double xh[NXH],
+                     double *next_event, void (*log)(void *context, const char *message), void *log_context) {
     int changed = 0, k;
     double guard = hp->min_state_time - 1e-12;
     if (foot->lowest_y > hp->foot_clearance - 1e-9) s->foot_airborne = 1;
@@ -271,11 +289,10 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
             s->residual = RESIDUAL_START;
             s->intact = INTACT_SWING; /* the intact leg makes the first step */
             s->speed_at_last_strike = s->speed_target = s->speed_target_previous = speed;
-            s->cycle_time_estimate = s->stride_estimate / (speed > 0.1 ? speed : 0.1);
+            s->cycle_time_speed = speed > 0.1 ? speed : 0.1;
             s->last_strike_time = t;
-            s->last_strike_x = foot->heel_x;
+            xh[XH_STRIKE] = foot->heel_x - q[J_TRUNK_X];
             s->foot_airborne = 0;
-            set_slip(hp, s);
             start_template(s, TEMPLATE_START, t);
             report(log, log_context, t, "starts walking", s);
             changed = 1;
@@ -289,7 +306,8 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
                at stop_slow_speed) until a stride is no faster than stop_max_speed, for at most
                stop_slowing_strides strides; then the stop step */
             int slow_down = !walk && hp->stop_max_speed > 0.0 && speed > hp->stop_max_speed;
-            residual_heel_strike(hp, s, t, slow_down ? fmin(speed, hp->stop_slow_speed) : speed, foot->heel_x);
+            residual_heel_strike(hp, s, xh, t, slow_down ? fmin(speed, hp->stop_slow_speed) : speed,
+                                 foot->heel_x - q[J_TRUNK_X]);
             if (s->start_strides_left > 0) s->start_strides_left--;
             stopping = !walk && (!slow_down || previous != RESIDUAL_CYCLE || s->cycle_speed <= hp->stop_max_speed ||
                                  s->slowing_strides >= hp->stop_slowing_strides);
@@ -317,21 +335,22 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
            the transition to the next unrelated event */
         if (s->top == HUMAN_WALK && t - s->intact_entry >= guard) {
             if (s->intact == INTACT_SWING && q[J_TRUNK_Y] <= human_touchdown_height(hp)) {
-                double y = q[J_TRUNK_Y];
+                double y = q[J_TRUNK_Y], ahead = sqrt(hp->leg_length * hp->leg_length - y * y);
+                double foot_x = q[J_TRUNK_X] + ahead; /* absolute: the v_cyc output's bookkeeping only */
                 s->intact = INTACT_STANCE;
                 s->intact_entry = t;
-                s->x_foot_intact = q[J_TRUNK_X] + sqrt(hp->leg_length * hp->leg_length - y * y);
+                xh[XH_INTACT_FOOT] = ahead; /* x_p0 - q.trunk_x */
                 if (s->intact_touchdowns > 0 && t > s->last_touchdown_time) {
-                    s->cycle_speed = (s->x_foot_intact - s->last_touchdown_x) / (t - s->last_touchdown_time);
+                    s->cycle_speed = (foot_x - s->last_touchdown_x) / (t - s->last_touchdown_time);
                 }
                 s->intact_touchdowns++;
                 s->last_touchdown_time = t;
-                s->last_touchdown_x = s->x_foot_intact;
+                s->last_touchdown_x = foot_x;
                 report(log, log_context, t, "intact touchdown", s);
                 changed = 1;
             } else if (intact_in_stance(s)) {
                 double xp, yp, lp;
-                if (slip_force(s, hp->leg_length, q, qd, &xp, &yp, &lp) <= 0.0) {
+                if (slip_force(hp, s, q, qd, xh, &xp, &yp, &lp, NULL) <= 0.0) {
                     s->intact = INTACT_SWING;
                     s->intact_entry = t;
                     report(log, log_context, t, "intact lift-off", s);
@@ -355,8 +374,9 @@ int human_walk_event(const HumanParams *hp, HumanWalkState *s, double t, int wal
     *next_event = earliest_future(t, s->intact_entry + hp->min_state_time, *next_event);
     {
         const Template *tp = &TEMPLATES[s->hip_template];
+        double cycle_time = human_cycle_time(s, xh);
         for (k = 0; k < tp->n; k++) {
-            *next_event = earliest_future(t, s->template_start + tp->s[k] * s->cycle_time_estimate, *next_event);
+            *next_event = earliest_future(t, s->template_start + tp->s[k] * cycle_time, *next_event);
         }
     }
     return changed;

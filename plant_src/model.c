@@ -1,6 +1,8 @@
 /*
  * FMI hooks of the plant (fmu_glue.h): parameters from the variable table into PlantParams, the
- * right-hand side and outputs into the variable array, event indicators and falls (Model Exchange).
+ * right-hand side and outputs into the variable array, event indicators and falls (Model Exchange). The event
+ * update resets the human controller's per-stride states (K_thrust, x~_cyc, the accelerate force, its floor
+ * points) where its transitions set them, with valuesOfContinuousStatesChanged.
  * Co-Simulation's doStep is in cs_cvode.c.
  */
 #include <math.h>
@@ -70,12 +72,14 @@ static void write_outputs(FmuInstance *inst, const double dx[NX], const PlantOut
     r[VR_hip_angle] = o->q[J_TRUNK_ROT] + o->q[J_HIP];
     r[VR_tube_force] = -o->tau[J_TUBE_Y];
     r[VR_tube_moment] = -o->tau[J_TUBE_ROT];
-    r[VR_slip_foot_x] = m->human.x_foot_intact;
+    /* the human controller's per-stride values are states (model.yaml human.*): these outputs show them in the
+       paper's terms (the stand-in: 0) */
+    r[VR_slip_foot_x] = m->params.human_enabled ? o->q[J_TRUNK_X] + r[VR_human_intact_foot_offset] : 0.0;
     r[VR_stride_length] = m->human.stride_length;
     r[VR_stride_time] = m->human.stride_time;
     r[VR_v_cyc] = m->human.cycle_speed;
-    r[VR_k_thrust] = m->human.k_thrust;
-    r[VR_cycle_time_estimate] = m->human.cycle_time_estimate;
+    r[VR_k_thrust] = r[VR_human_thrust_gain];
+    r[VR_cycle_time_estimate] = m->params.human_enabled ? r[VR_human_stride_estimate] / m->human.cycle_time_speed : 0.0;
     r[VR_speed_target] = m->human.speed_target;
     r[VR_energy_device_elastic] = o->stored - o->ground_elastic;
     r[VR_energy_initial] = m->energy_initial;
@@ -182,16 +186,16 @@ static void log_human(void *context, const char *message) {
     fmu_log((const FmuInstance *)context, fmi2OK, "logEvents", "%s", message);
 }
 
-int plant_human_update(FmuInstance *inst, const double x[NX]) {
+int plant_human_update(FmuInstance *inst, double x[NX]) {
     double dx[NX];
     PlantOutputs o;
     inst->s.m.human_next_event = HUGE_VAL;
     if (!inst->s.m.params.human_enabled) return 0;
     if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0) return -1;
-    return plant_human_update_from(inst, &o);
+    return plant_human_update_from(inst, &o, x);
 }
 
-int plant_human_update_from(FmuInstance *inst, const PlantOutputs *o) {
+int plant_human_update_from(FmuInstance *inst, const PlantOutputs *o, double x[NX]) {
     ModelState *m = &inst->s.m;
     double next = HUGE_VAL;
     ResidualFoot foot;
@@ -201,9 +205,11 @@ int plant_human_update_from(FmuInstance *inst, const PlantOutputs *o) {
     foot.lowest_y = fmin(o->pt[C_HEEL][1], o->pt[C_BALL][1]);
     foot.heel_x = o->pt[C_HEEL][0];
     foot.heel_force = o->fn[C_HEEL];
-    /* transitions change no continuous state, so the same kinematics serve every round */
+    /* transitions reset only the human controller's own states (x + X_H), not the chain's: the same kinematics
+       serve every round */
     while (transitions < 8 && human_walk_event(&m->params.human, &m->human, inst->s.time, inst->s.b[VR_walk] != fmi2False,
-                                               inst->s.r[VR_speed_cmd], o->q, o->qd, &foot, &next, log_human, inst))
+                                               inst->s.r[VR_speed_cmd], o->q, o->qd, &foot, x + X_H, &next, log_human,
+                                               inst))
         transitions++;
     m->human_next_event = next;
     return transitions;
@@ -297,15 +303,20 @@ fmi2Status model_event_indicators(FmuInstance *inst, fmi2Real z[]) {
 }
 
 fmi2Status model_event_update(FmuInstance *inst, fmi2EventInfo *info) {
-    double x[NX], dx[NX];
+    double x[NX], before[NX], dx[NX];
     PlantOutputs o;
     int terminate = 0;
     plant_read_states(inst, x);
     if (plant_evaluate_at(inst, inst->s.time, x, dx, &o) != 0)
         return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
     plant_check_fall(inst, &o, &terminate);
-    if (plant_human_update(inst, x) < 0)
+    memcpy(before, x, sizeof before);
+    if (plant_human_update_from(inst, &o, x) < 0)
         return fmu_error(inst, "the right-hand side is not finite at t = %g", inst->s.time);
+    if (memcmp(before, x, sizeof before) != 0) { /* the human controller reset its per-stride states */
+        plant_write_states(inst, x);
+        info->valuesOfContinuousStatesChanged = fmi2True;
+    }
     if (!terminate && inst->s.m.human.stalled) plant_check_fall(inst, &o, &terminate); /* stalled just now */
     /* newDiscreteStatesNeeded stays false: plant_human_update iterates to the end itself */
     info->terminateSimulation = terminate ? fmi2True : fmi2False;

@@ -1,7 +1,7 @@
 /*
  * Plant FMU: ModelState is plain data (copied byte for byte into FMU states). The continuous states
- * themselves live in the variable array (q.*, qd.*, ...); ModelState holds what is derived at
- * initialization and the discrete state of the model.
+ * themselves live in the variable array (q.*, qd.*, ..., the human controller's human.*, its per-stride values
+ * among them); ModelState holds what is derived at initialization and the discrete state of the model.
  */
 #ifndef MODEL_H
 #define MODEL_H
@@ -24,7 +24,7 @@ typedef struct ModelState {
     double cs_jac[NX * NX]; /* its entries, column-major: reused for the first Newton setup of a doStep */
     int cs_restart;        /* Co-Simulation: the next doStep restarts CVODE (cs_cvode.c says when) */
     double cs_inputs[CS_N_INPUTS]; /* Co-Simulation: those inputs at the last doStep */
-    HumanWalkState human;   /* the human controller's discrete state (human.enabled) */
+    HumanWalkState human;   /* the human controller's discrete state (human.enabled; its states: x + X_H) */
     double human_next_event; /* its next time event (s; huge: none) */
 } ModelState;
 

@@ -251,6 +251,14 @@ variables:
   - {name: human.trunk_ref_rate, type: Real, causality: output, unit: rad/s, description: 'its rate (filter state)'}
   - {name: human.hip_ref, type: Real, causality: output, unit: rad, description: 'smooth absolute hip angle reference theta_hr = q3r + q4r (eq. 1 filter state)'}
   - {name: human.hip_ref_rate, type: Real, causality: output, unit: rad/s, description: 'its rate (filter state)'}
+  # what the human controller carries from stride to stride, set at its events from the state there: states, so
+  # that fmi2SetContinuousStates (a Poincare map's perturbation) sets everything the flow depends on
+  # (docs/plant.md, The human controller's states)
+  - {name: human.thrust_gain, type: Real, causality: output, unit: kg/m, nominal: 100, description: 'thrust gain K_thrust of F_thrust = K_thrust v_target^2 (eq. 2): held (derivative 0), updated at each residual heel strike from the stride just ended; starts at human.thrust.gain_initial'}
+  - {name: human.stride_estimate, type: Real, causality: output, unit: m, description: 'stride-length estimate x_cyc: held (derivative 0), updated at each residual heel strike by human.stride_adaptation of the stride just ended; with the intended speed it sets the cycle time t_cyc = x_cyc / v (cycle_time_estimate), the template length, the filter delay and the SLIP stiffness and damping; starts at human.stride_initial'}
+  - {name: human.accelerate_force, type: Real, causality: output, unit: N, nominal: 100, description: 'accelerate (positive) or brake force of the intact leg in this step, the kinetic energy of a change of the target speed over half the stride estimate: held (derivative 0), set at each residual heel strike (0 at a constant intended speed)'}
+  - {name: human.intact_foot_offset, type: Real, causality: output, unit: m, description: 'x of the intact (SLIP) foot x_p0 relative to the trunk (q.trunk_x, the hip): set at each intact touchdown to the foot''s place, l_p0 sin(alpha) ahead of the hip; a point fixed on the floor, derivative -qd.trunk_x (slip_foot_x = q.trunk_x + this)'}
+  - {name: human.strike_offset, type: Real, causality: output, unit: m, description: 'x of the last residual heel strike relative to the trunk (q.trunk_x): set at each residual heel strike to the heel''s x minus the trunk''s; a point fixed on the floor, derivative -qd.trunk_x (the next strike''s stride length is the heel''s x relative to the trunk minus this)'}
   - {name: der(q.trunk_x), type: Real, causality: local, unit: m/s, derivative: q.trunk_x, description: derivative of q.trunk_x}
   - {name: der(q.trunk_y), type: Real, causality: local, unit: m/s, derivative: q.trunk_y, description: derivative of q.trunk_y}
   - {name: der(q.trunk_rot), type: Real, causality: local, unit: rad/s, derivative: q.trunk_rot, description: derivative of q.trunk_rot}
@@ -298,6 +306,11 @@ variables:
   - {name: der(human.trunk_ref_rate), type: Real, causality: local, unit: rad/s2, derivative: human.trunk_ref_rate, description: derivative of human.trunk_ref_rate}
   - {name: der(human.hip_ref), type: Real, causality: local, unit: rad/s, derivative: human.hip_ref, description: derivative of human.hip_ref}
   - {name: der(human.hip_ref_rate), type: Real, causality: local, unit: rad/s2, derivative: human.hip_ref_rate, description: derivative of human.hip_ref_rate}
+  - {name: der(human.thrust_gain), type: Real, causality: local, unit: kg/(m.s), derivative: human.thrust_gain, description: 'derivative of human.thrust_gain: 0 (it changes only at residual heel strikes)'}
+  - {name: der(human.stride_estimate), type: Real, causality: local, unit: m/s, derivative: human.stride_estimate, description: 'derivative of human.stride_estimate: 0 (it changes only at residual heel strikes)'}
+  - {name: der(human.accelerate_force), type: Real, causality: local, unit: N/s, derivative: human.accelerate_force, description: 'derivative of human.accelerate_force: 0 (it changes only at residual heel strikes)'}
+  - {name: der(human.intact_foot_offset), type: Real, causality: local, unit: m/s, derivative: human.intact_foot_offset, description: 'derivative of human.intact_foot_offset: -qd.trunk_x'}
+  - {name: der(human.strike_offset), type: Real, causality: local, unit: m/s, derivative: human.strike_offset, description: 'derivative of human.strike_offset: -qd.trunk_x'}
   - {name: knee_angle, type: Real, causality: output, description: 'theta_k = -q.knee, flexion positive', unit: rad}
   - {name: knee_velocity, type: Real, causality: output, description: d(theta_k)/dt, unit: rad/s}
   - {name: ankle_angle, type: Real, causality: output, description: theta_a = -q.ankle, unit: rad}
@@ -327,12 +340,12 @@ variables:
   - {name: human_state, field: 'human_state', type: Integer, causality: output, description: 'human controller state: 0 Stand, else 100 + 10 r + i with residual r (1 ReStepStart, 2 ReStepCycle, 3 ReStepStop) and intact i (1 HeSwing, 2 HeStance, 4 DoSupport); 0 also for the stand-in', variability: discrete}
   - {name: hip_ref_rough, field: 'hip_ref_rough', type: Real, causality: output, unit: rad, description: 'rough absolute hip angle reference theta_hrr (the stitched templates of Fig. 4)'}
   - {name: slip_force, field: 'slip_force', type: Real, causality: output, unit: N, description: 'SLIP leg force F_p along the leg, positive when compressed (0 outside intact stance)'}
-  - {name: slip_foot_x, type: Real, causality: output, variability: discrete, unit: m, description: 'SLIP floor coordinate x_p0: where the intact foot stands (set at each intact touchdown)'}
+  - {name: slip_foot_x, type: Real, causality: output, unit: m, description: 'SLIP floor coordinate x_p0: where the intact foot stands (set at each intact touchdown), q.trunk_x + human.intact_foot_offset'}
   - {name: stride_length, type: Real, causality: output, variability: discrete, unit: m, description: 'length of the last residual stride (heel to heel)'}
   - {name: stride_time, type: Real, causality: output, variability: discrete, unit: s, description: 'duration of the last residual stride'}
   - {name: v_cyc, type: Real, causality: output, variability: discrete, unit: m/s, description: 'mean speed of the last stride, updated at each heel strike of either leg'}
-  - {name: k_thrust, type: Real, causality: output, variability: discrete, unit: kg/m, description: 'thrust gain K_thrust (updated at each residual heel strike, eq. 2)'}
-  - {name: cycle_time_estimate, type: Real, causality: output, variability: discrete, unit: s, description: 'estimated cycle time t_cyc = x_cyc / v_i of the current step'}
+  - {name: k_thrust, type: Real, causality: output, unit: kg/m, description: 'thrust gain K_thrust (updated at each residual heel strike, eq. 2): the state human.thrust_gain'}
+  - {name: cycle_time_estimate, type: Real, causality: output, unit: s, description: 'estimated cycle time t_cyc = x_cyc / v of the current step (x_cyc: the state human.stride_estimate; v: the target speed where it was set)'}
   - {name: speed_target, type: Real, causality: output, variability: discrete, unit: m/s, description: 'v_target: mean intended speed at the last two residual heel strikes'}
   - {name: fallen, type: Boolean, causality: output, description: 'the model fell: a fall point (ankle, knee, hip, top of trunk) touched the ground, the hip sank below fall.hip_height, or walking stalled (human.stall_time); fall_cause says which came first', variability: discrete}
   - {name: fall_cause, type: Enumeration, declared_type: FallCause, causality: output, variability: discrete, description: 'why fallen is true, the first cause'}

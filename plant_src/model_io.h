@@ -14,11 +14,12 @@ void plant_cs_free(FmuInstance *inst);
 /* Co-Simulation: what the integrator kept from the last doStep (history, outputs) no longer describes the
    instance (reset, initialization, a restored FMU state). */
 void plant_cs_forget(FmuInstance *inst);
-/* The human controller's transitions at the instance's time and state x, repeated until none applies;
+/* The human controller's transitions at the instance's time and state x, repeated until none applies, with
+   their resets of the controller's per-stride states in x (x + X_H, in place: the caller writes them back);
    updates inst->s.m.human_next_event. Returns the number of transitions, or -1 on error. */
-int plant_human_update(FmuInstance *inst, const double x[NX]);
-/* The same from the outputs o of the right-hand side there (its kinematics and foot forces). */
-int plant_human_update_from(FmuInstance *inst, const PlantOutputs *o);
+int plant_human_update(FmuInstance *inst, double x[NX]);
+/* The same from the outputs o of the right-hand side at x (its kinematics and foot forces). */
+int plant_human_update_from(FmuInstance *inst, const PlantOutputs *o, double x[NX]);
 /* Evaluates the outputs at the instance's time and states into the variable array (no longer stale);
    o receives those of the right-hand side. Returns 0, or -1 (not finite: the outputs stay stale). */
 int plant_outputs_now(FmuInstance *inst, PlantOutputs *o);

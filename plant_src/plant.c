@@ -229,7 +229,7 @@ int plant_rhs(const PlantParams *p, const PlantInputs *u, double t, const double
         out->trunk_force[1] = h.trunk_force[1];
         out->human_state = h.state;
         out->slip_force = slip;
-        out->hip_ref_rough = u->human ? human_rough_hip(u->human, t) : 0.0;
+        out->hip_ref_rough = u->human ? human_rough_hip(u->human, x + X_H, t) : 0.0;
         out->hip_ref = u->human ? x[X_H + XH_HIP] : 0.0;
         out->trunk_ref = u->human ? x[X_H + XH_TRUNK] : 0.0;
         out->hip[0] = k.org[J_HIP][0];
@@ -299,7 +299,7 @@ void plant_event_indicators_of_state(const PlantParams *p, const HumanWalkState 
     z[Z_COLLAPSE] = k.org[J_HIP][1] - p->collapse_hip_height;
     if (human) {
         foot.lowest_y = fmin(z[Z_CONTACT + C_HEEL], z[Z_CONTACT + C_BALL]);
-        human_walk_indicators(&p->human, human, q, qd, &foot, z + Z_HUMAN);
+        human_walk_indicators(&p->human, human, q, qd, x + X_H, &foot, z + Z_HUMAN);
     } else {
         for (c = 0; c < NZH; c++) z[Z_HUMAN + c] = 1.0;
     }

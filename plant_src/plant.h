@@ -35,7 +35,8 @@ enum { E_GROUND_NORMAL, E_GROUND_TANGENTIAL, E_KNEE_DISS, E_ANKLE_DISS, E_SOCKET
 #define X_GEAR (X_U + NC)         /* powered knee: gear output angle, flexion positive (rad) */
 #define X_ROTOR (X_GEAR + 1)      /* powered knee: rotor speed, flexion positive (rad/s) */
 #define X_E (X_ROTOR + 1)         /* energy accumulators */
-#define X_H (X_E + NE)            /* human controller: smooth reference filters (human_types.h) */
+#define X_H (X_E + NE)            /* human controller: reference filters, held per-stride values, floor points
+                                     (human_types.h) */
 #define NX (X_H + NXH)
 
 /* Event indicators. */

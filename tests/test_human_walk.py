@@ -336,3 +336,112 @@ def test_damping_knee_recovery_rules_recover_a_stumble_that_falls_without_them(t
     without = [stumble_outcome(tmp_path, pulse, RECOVERY_OFF) for pulse in STUMBLES]
     assert with_rules == ["completed"] * len(STUMBLES), with_rules
     assert "fell" in without, without  # the pulses are strong enough to matter
+
+
+# The human controller's continuous states, last in the state vector: the eq. 1 filters, the values it carries
+# from stride to stride (held: derivative 0) and its two floor points relative to the trunk (derivative
+# -qd.trunk_x). States, so that fmi2SetContinuousStates (a Poincare map's perturbation) sets all the flow depends on.
+HUMAN_STATES = ["human.trunk_ref", "human.trunk_ref_rate", "human.hip_ref", "human.hip_ref_rate", "human.thrust_gain",
+                "human.stride_estimate", "human.accelerate_force", "human.intact_foot_offset", "human.strike_offset"]
+HELD = ["human.thrust_gain", "human.stride_estimate", "human.accelerate_force"]
+FLOOR = ["human.intact_foot_offset", "human.strike_offset"]
+
+
+def test_the_per_stride_values_are_continuous_states_that_act_on_the_flow() -> None:
+    """At the cyclic walking start (intact leg in double support): the states in order, their start values and
+    derivatives, and a perturbation through fmi2SetContinuousStates that the right-hand side sees."""
+    from plant_helpers import MEPlant
+
+    plant = MEPlant({"init.mode": 2, "knee.device": 1})
+    try:
+        names = [d.variable.derivative.name for d in plant.md.derivatives]
+        assert names[-len(HUMAN_STATES):] == HUMAN_STATES
+        at = {n: names.index(n) for n in names}
+        x, dx = plant.states(), plant.derivatives()
+        assert x[at["human.thrust_gain"]] == 50.0 and x[at["human.stride_estimate"]] == 1.33  # the parameters' starts
+        assert x[at["human.accelerate_force"]] == 0.0
+        assert all(dx[at[n]] == 0.0 for n in HELD)
+        assert all(dx[at[n]] == -x[at["qd.trunk_x"]] for n in FLOOR)
+        # the absolute positions are the trunk's x plus the offsets: the intact foot trails, the heel has struck
+        assert plant.get("slip_foot_x") == x[at["q.trunk_x"]] + x[at["human.intact_foot_offset"]] < x[at["q.trunk_x"]]
+        assert plant.get("heel_x") - plant.get("q.trunk_x") == pytest.approx(x[at["human.strike_offset"]], abs=1e-15)
+        assert plant.get("k_thrust") == x[at["human.thrust_gain"]]
+        assert plant.get("cycle_time_estimate") == pytest.approx(1.33 / 1.1, rel=1e-15)  # x_cyc / v
+
+        def perturbed(name: str, delta: float) -> np.ndarray:
+            plant.set_states(x + delta * np.eye(len(x))[at[name]])
+            try:
+                return plant.derivatives()
+            finally:
+                plant.set_states(x)
+
+        # the thrust (and the accelerate force) push the trunk forward: F_x = K_thrust v^2 + F_acc, 12.1 N more
+        # on about 75 kg
+        d_gain, d_force = perturbed("human.thrust_gain", 10.0), perturbed("human.accelerate_force", 12.1)
+        assert d_gain[at["qd.trunk_x"]] > dx[at["qd.trunk_x"]] + 0.1
+        np.testing.assert_allclose(d_force[at["qd.trunk_x"]], d_gain[at["qd.trunk_x"]], rtol=1e-12)  # 10 * 1.1^2 N
+        # the stride estimate sets the cycle time, and with it the filter's delay
+        d_stride = perturbed("human.stride_estimate", 0.1)
+        assert d_stride[at["human.hip_ref_rate"]] != dx[at["human.hip_ref_rate"]]
+        plant.set_states(x + 0.1 * np.eye(len(x))[at["human.stride_estimate"]])
+        assert plant.get("cycle_time_estimate") == pytest.approx(1.43 / 1.1, rel=1e-15)
+        plant.set_states(x)
+        # the intact foot moved under the hip compresses the SLIP: it pushes the trunk up
+        d_foot = perturbed("human.intact_foot_offset", 0.1)
+        assert d_foot[at["qd.trunk_y"]] > dx[at["qd.trunk_y"]] + 1.0
+        # the last strike's place acts only at the next strike (the stride length)
+        d_strike = perturbed("human.strike_offset", 0.1)
+        np.testing.assert_array_equal(d_strike, dx)
+    finally:
+        plant.free()
+
+
+def strikes_and_touchdowns(data: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows where the residual heel strike (human_state becomes 124) and the intact touchdown (intact 2) are first
+    seen (in Model Exchange the event's own row, after its update)."""
+    state = data["human_state"].astype(int)
+    strikes = np.nonzero((state[1:] == 124) & (state[:-1] != 124))[0] + 1
+    touchdowns = np.nonzero((state[1:] % 10 == 2) & (state[:-1] % 10 == 1))[0] + 1
+    return strikes, touchdowns
+
+
+@pytest.mark.parametrize("interface", ["model_exchange", "co_simulation"])
+def test_the_per_stride_states_are_held_between_their_events_and_reset_at_them(tmp_path: Path,
+                                                                               interface: str) -> None:
+    summary, data = run(walk_scenario(tmp_path, interface, 1.1, 10.0, interface=interface), tmp_path / "out")
+    assert summary["status"] == "completed", summary["reason"]
+    strikes, touchdowns = strikes_and_touchdowns(data)
+    assert len(strikes) >= 6 and len(touchdowns) >= 6
+    x = data["q.trunk_x"]
+    for a, b in zip(strikes[:-1], strikes[1:]):
+        for name in HELD:  # integrated with derivative 0 (Co-Simulation: not integrated): bit-exact
+            assert np.ptp(data[name][a:b]) == 0.0, (name, data["time"][a])
+        # the last strike's x stays where the heel struck: the trunk's x plus the offset, to rounding
+        assert np.ptp(x[a:b] + data["human.strike_offset"][a:b]) < 1e-9
+    # reset at each strike: the stride is the heel's travel between strikes; K_thrust and x_cyc adapt
+    heel = x[strikes] + data["human.strike_offset"][strikes]
+    np.testing.assert_allclose(data["stride_length"][strikes[1:]], np.diff(heel), rtol=0, atol=1e-9)
+    if interface == "model_exchange":  # the strike's own row: the heel there
+        np.testing.assert_allclose(heel, data["heel_x"][strikes], rtol=0, atol=1e-12)
+    assert np.all(np.diff(data["human.thrust_gain"][strikes]) != 0.0)
+    assert np.all(np.diff(data["human.stride_estimate"][strikes]) != 0.0)
+    # x_cyc = x_cyc + 0.3 (stride - x_cyc) at each strike from the second on (the first follows the start step)
+    before, after = data["human.stride_estimate"][strikes[1:-1]], data["human.stride_estimate"][strikes[2:]]
+    np.testing.assert_allclose(after, before + 0.3 * (data["stride_length"][strikes[2:]] - before), rtol=1e-12)
+    assert np.all(data["human.accelerate_force"] == 0.0)  # a constant intended speed
+    for a, b in zip(touchdowns[:-1], touchdowns[1:]):
+        # the intact foot stays where it touched down
+        assert np.ptp(data["slip_foot_x"][a:b]) < 1e-9
+        np.testing.assert_allclose(data["slip_foot_x"][a:b], x[a:b] + data["human.intact_foot_offset"][a:b],
+                                   rtol=0, atol=1e-12)
+    if interface == "model_exchange":  # at the touchdown l_p0 sin(alpha_p) ahead of the hip (y = l_p0 cos(alpha_p))
+        np.testing.assert_allclose(data["human.intact_foot_offset"][touchdowns], 0.92 * np.sin(np.radians(20.6)),
+                                   rtol=1e-6)
+    np.testing.assert_array_equal(data["k_thrust"], data["human.thrust_gain"])
+    late = data["time"] > strikes_time(data, strikes, 4)
+    np.testing.assert_allclose(data["cycle_time_estimate"][late], data["human.stride_estimate"][late] / 1.1,
+                               rtol=1e-15)
+
+
+def strikes_time(data: dict[str, np.ndarray], strikes: np.ndarray, k: int) -> float:
+    return float(data["time"][strikes[k]])

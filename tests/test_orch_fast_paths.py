@@ -152,7 +152,7 @@ def test_newton_system_is_the_same_on_every_path(own_linear_solver: bool, built_
     (asked, computed, _steps, setups, _solves, rest_sum), _kept = runs["c"]
     assert 0 < computed < asked
     if own_linear_solver:
-        assert 0 < rest_sum < setups * 47  # the LU is smaller than the 47 states
+        assert 0 < rest_sum < setups * 52  # the LU is smaller than the plant's 52 states
     else:
         assert setups == 0  # SUNDIALS' dense solver did the work
 

@@ -4,18 +4,24 @@
 # walk_40s_damping.yaml's first 9 s): the person stands, starts walking at 1 s at speed_cmd 1.1 m/s and never
 # changes it or stops (the analysis walks past stop_time as far as it needs).
 #
-# Read the result with three limits in mind (measured when this file was written):
-# - The map perturbs continuous states only. The human controller's discrete states that adapt at every
-#   residual heel strike (K_thrust, eq. 2; the stride estimate x_cyc with human.stride_adaptation 0.3, and from
-#   it t_cyc, the SLIP stiffness and the template length) ride along unperturbed, and so do the knee
-#   controller's filters. The multipliers are those of the continuous block alone (spectral radius 0.31..0.36);
-#   the walk itself settles from the start at about 0.85 per stride, a mode of those discrete states that
-#   this analysis cannot see (with human.thrust.adaptation 0 and human.stride_adaptation 0 it settles within
-#   two strides, as the continuous block's 0.40 says).
+# The map perturbs the plant's continuous states, and what the human controller carries from stride to stride
+# is among them (docs/plant.md, The human controller's states): the thrust gain K_thrust (eq. 2) and the stride
+# estimate x_cyc (human.stride_adaptation 0.3), which adapt at every residual heel strike, and the two floor
+# points, the intact foot and the last residual heel strike, relative to the trunk. So the map has the walk's
+# slow adaptation loop: spectral radius 0.86..0.90 (settle and sweep below), and 0.847 with the encoder removed
+# (then the map is smooth: the sweep gives 0.839..0.850 from 1e-2 down to 1e-6, Newton converges to 1.4e-6); a
+# plain walk of this scenario for 80 s settles at 0.84..0.88 per stride (the log-linear decay of each state's
+# distance from its final value over strides 5..18: stride estimate 0.84, K_thrust 0.88, strike offset 0.86,
+# forward speed 0.87). (Before these were states, the analysis saw the fast continuous block alone: 0.34.) The
+# knee controller's filters ride along unperturbed (a Co-Simulation FMU's state).
+# Read the result with two limits in mind (measured when this file was written):
 # - The 200 Hz knee controller and the 12-bit encoder make the map jump where a transition moves to another
 #   sample or the encoder to another count: Newton stalls at a residual between 1e-5 and 3e-3 (scaled, by the
 #   grid phase where it ends) and the verdict is approximate; crossings of walked strides spread by 4e-3..9e-3.
-#   Read the perturbation sweep: a finite difference that straddles a jump gives an outlier (see settle).
+#   With the slow mode near 0.85, a jump inside a finite difference at 1e-4 or below moves the spectral radius
+#   anywhere from 0.7 to 1.9 (the 12-bit encoder's jumps: without the encoder the sweep is flat), hence the
+#   perturbation of 3e-3 (see perturbation). Read the perturbation sweep: a difference that straddles a jump
+#   gives an outlier.
 # - The trunk block (q.trunk_rot, qd.trunk_rot, human.trunk_ref, human.trunk_ref_rate) is autonomous and
 #   contracts to about 1e-9 per stride (the inverse joint's tracking, (1 + 20 T) e^(-20 T)): the reduction's
 #   smallest singular value is that block's, not the heel strike's, so the strike's normal stays in the
@@ -27,8 +33,10 @@ plant:
   fmu: ../../fmus/plant.fmu
   interface: model_exchange   # the orbit analysis sets continuous states: Model Exchange only
   relative_tolerance: 1.0e-8  # at 1e-6 the integration error (~1e-5 per stride) swamps the finite differences
-                              # below a perturbation of 1e-4: the step-size sweep's spectral radius grows to 8.6
-                              # at 1e-6; at 1e-8 it stays within 0.33..0.46 from 1e-2 down to 1e-6
+                              # below a perturbation of 1e-4 (with the continuous block alone the sweep's spectral
+                              # radius grew to 8.6 at 1e-6); at 1e-8 the integration is below the encoder's jumps:
+                              # without the encoder the sweep is flat (0.839..0.850 from 1e-2 down to 1e-6), and
+                              # with it 1e-9 is as rough as 1e-8 (0.84, 1.96, 0.90, 1.17, 1.16 at 1e-2 ... 1e-6)
   parameters:
     knee.device: 1       # variable damper
     init.mode: 1         # standing at rest in static equilibrium
@@ -66,7 +74,7 @@ orbit:
     # q.trunk_x (trunk travel): excluded, grows by one stride length per stride (translation invariance).
     - q.trunk_rot           # trunk angle: an inverse-dynamics joint, but its q, qd are states that track the
                             # reference (qdd = reference acc. + 400 e + 40 e_dot): periodic (held at the
-                            # walking lean, -4 deg, on the orbit; see the third limit above)
+                            # walking lean, -4 deg, on the orbit; see the second limit above)
     # q.socket_y, q.socket_rot: excluded, locked (socket.enabled false): q = qd = 0 always, derivative 0, the
     # model reads 0 instead of the state (plant.c): a perturbation would ride along untouched (multiplier 1)
     # q.tube_y, q.tube_rot: excluded, locked tube-sensor joints (as the socket's)
@@ -90,17 +98,33 @@ orbit:
     - human.trunk_ref_rate   # restarts at every residual heel strike; the trunk reference is constant)
     - human.hip_ref
     - human.hip_ref_rate
+    # what the human controller carries from stride to stride (derivative 0, or -qd.trunk_x for a floor point):
+    - human.thrust_gain        # K_thrust: updated at every residual heel strike from the stride just ended (eq. 2)
+    - human.stride_estimate    # x_cyc: updated at every strike by 0.3 of the stride; sets t_cyc = x_cyc / v, the
+                               # template length, the filter delay and the SLIP's stiffness and damping
+    - human.intact_foot_offset # the intact SLIP foot relative to the trunk: set at the intact touchdown (before
+                               # the section) and still in stance (double support) at it
+    - human.strike_offset      # the last residual heel strike relative to the trunk: reset AT the section to the
+                               # heel's x minus the trunk's (a function of q there: a constraint, below)
+    # human.accelerate_force: excluded, reset at every strike to a function of the intended speeds (over the
+    # stride estimate), 0 at this constant speed whatever the state: listed, it would only add a zero row (one
+    # more constraint)
   period: 1                # one crossing per stride
-  constraints: 1           # the strike's own condition: heel normal force(q, qd) = human.strike_force; the
-                           # plant resets no continuous state at the strike (plant_human_update changes
-                           # only the human controller's discrete state)
-  settle: 44               # strides from the start (k_thrust and the stride estimate adapt over ~25 strides).
+  constraints: 2           # the strike's own condition: heel normal force(q, qd) = human.strike_force; and
+                           # human.strike_offset, reset at the strike to the heel's x relative to the trunk's,
+                           # a function of q. The strike's other resets are no constraints: K_thrust and x_cyc
+                           # take values from the stride before the section, which no listed state holds
+                           # after it (removed singular values ~1e-15, the reset's, and ~1e-10)
+  settle: 44               # strides from the start (k_thrust and the stride estimate settle over ~25 strides).
                            # The grid phase at the settled crossing decides where Newton ends, and with it
-                           # whether a finite difference straddles a jump (second limit above): settle 36, 44
-                           # and 48 give 0.34, 0.34, 0.34 with sweeps within 0.26..0.61; settle 40 ends next
-                           # to a jump and gives "unstable", 2.02 (sweep 0.37, 0.35, 2.0, 8.6, 32)
+                           # whether a finite difference straddles a jump (first limit above): settle 36, 40,
+                           # 44 and 48 give 0.877, 0.895, 0.875, 0.864 (sweeps at 3e-2: 0.79 each; at 3e-4:
+                           # 0.84..1.9)
   max_period_time: 3.0     # a stride takes about 1.15 s
   tolerance: 1.0e-9
   max_iterations: 20
-  perturbation: 1.0e-4
+  perturbation: 3.0e-3     # large against the encoder's jumps, small against the map's curvature: the
+                           # sweep gives 0.79 at 3e-2, 0.86..0.90 at 3e-3, 0.72..1.9 at 3e-4 and 3e-5 (at
+                           # 1e-4, the setting before the adaptation loop was in the map: 0.99 and a caution;
+                           # 1e-2 gives 0.84 with a caution: 10x that step falls)
   basin_periods: 30
