@@ -1,8 +1,9 @@
 """orbit.png: the multipliers in the unit circle, the limit cycle's phase portraits and Newton's convergence.
 
-Phase portraits: each of the map's states against its time derivative along one period from the fixed point
-(the rate from the recorded samples, ``numpy.gradient``: a phase portrait of any plant, whatever its states
-mean); the ``PORTRAIT_STATES`` recorded states that move most over the period (range in units of their scale).
+Phase portraits along one period from the fixed point: a state against the listed state that is its rate (the
+one whose recorded values match the state's numerical derivative within ``RATE_MATCH``: q against qd, without
+knowing the plant's names), else against its numerical derivative (``numpy.gradient``); states with a rate
+first, then those that move most over the period (range in units of their scale), ``PORTRAIT_STATES`` of them.
 """
 
 from __future__ import annotations
@@ -18,14 +19,48 @@ import numpy as np  # noqa: E402
 from orchestrator.orbit import SPREAD_PERIODS, OrbitResult  # noqa: E402
 
 PORTRAIT_STATES = 4  # the 2 x 3 figure's free panels
+RATE_MATCH = 0.2  # relative RMS difference between a state's numerical derivative and its rate
+
+
+def _series(trajectory: dict[str, np.ndarray], name: str) -> tuple[np.ndarray, np.ndarray]:
+    keep = np.concatenate([[True], np.diff(trajectory["time"]) > 0])  # event rows repeat a time
+    return np.asarray(trajectory["time"])[keep], np.asarray(trajectory[name], dtype=float)[keep]
+
+
+def _rate_of(trajectory: dict[str, np.ndarray], name: str, others: list[str]) -> str | None:
+    """The listed state whose values are ``name``'s time derivative, or None."""
+    t, v = _series(trajectory, name)
+    derivative = np.gradient(v, t)
+    size = float(np.sqrt(np.mean(derivative ** 2)))
+    if size == 0.0:
+        return None
+    best, error = None, RATE_MATCH
+    for other in others:
+        if other == name:
+            continue
+        difference = float(np.sqrt(np.mean((_series(trajectory, other)[1] - derivative) ** 2))) / size
+        if difference < error:
+            best, error = other, difference
+    return best
+
+
+def portraits(result: OrbitResult) -> list[tuple[str, str | None]]:
+    """(state, its rate state or None) for the panels."""
+    trajectory = result.trajectory or {}
+    if "time" not in trajectory or len(trajectory["time"]) < 3:
+        return []
+    recorded = [n for n in result.names if n in trajectory]
+    scale = dict(zip(result.names, result.scale))
+    rates = {n: _rate_of(trajectory, n, recorded) for n in recorded}
+    is_rate = {r for r in rates.values() if r is not None}
+    movement = {n: float(np.ptp(trajectory[n])) / scale[n] for n in recorded}
+    order = sorted(recorded, key=lambda n: (rates[n] is None, n in is_rate, -movement[n]))
+    return [(n, rates[n]) for n in order[:PORTRAIT_STATES]]
 
 
 def write_orbit_report(path: Path, name: str, result: OrbitResult) -> None:
     trajectory = result.trajectory or {}
-    recorded = [n for n in result.names if n in trajectory and len(trajectory[n]) > 2]
-    scale = dict(zip(result.names, result.scale))
-    recorded.sort(key=lambda n: -float(np.ptp(trajectory[n])) / scale[n])
-    recorded = recorded[:PORTRAIT_STATES]
+    panels = portraits(result)
     figure, grid = plt.subplots(2, 3, figsize=(13.0, 8.0), constrained_layout=True)
     axes = list(grid.flat)
     radius = result.spectral_radius
@@ -64,22 +99,18 @@ def write_orbit_report(path: Path, name: str, result: OrbitResult) -> None:
     newton.set_xlabel("iteration")
     newton.grid(True, which="both", alpha=0.3)
 
-    time = trajectory.get("time")
-    for ax, state in zip(axes[2:], recorded):
-        values = np.asarray(trajectory[state], dtype=float)
-        if time is not None and len(time) == len(values):
-            keep = np.concatenate([[True], np.diff(time) > 0])  # event rows repeat a time
-            t, v = np.asarray(time)[keep], values[keep]
-            rate = np.gradient(v, t) if len(t) > 2 else np.zeros_like(v)
-            ax.plot(v, rate, color="C2")
-            ax.plot(v[:1], rate[:1], "o", color="C3", label="first sample after the section")
-            ax.legend(fontsize=8)
+    for ax, (state, rate) in zip(axes[2:], panels):
+        t, values = _series(trajectory, state)
+        speed = _series(trajectory, rate)[1] if rate is not None else np.gradient(values, t)
+        ax.plot(values, speed, color="C2")
+        ax.plot(values[:1], speed[:1], "o", color="C3", label="first sample after the section")
+        ax.legend(fontsize=8)
         ax.set_title(f"{state} over one period")
         ax.set_xlabel(state)
-        ax.set_ylabel(f"d{state}/dt")
-    for ax in axes[2 + len(recorded):]:
+        ax.set_ylabel(rate if rate is not None else f"d{state}/dt")
+    for ax in axes[2 + len(panels):]:
         ax.set_axis_off()
-    if not recorded:
+    if not panels:
         axes[2].text(0.5, 0.5, "no trajectory recorded", ha="center", va="center")
     figure.savefig(path, dpi=90)
     plt.close(figure)
