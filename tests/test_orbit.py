@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 from conftest import ROOT, product_fmu, test_fmu
+from orbit_checks import save_walk_restore
 from orchestrator import master_state
 from orchestrator.cli import main
 from orchestrator.errors import ScenarioError
@@ -93,44 +94,12 @@ def test_the_reduction_removes_the_direction_the_section_fixes(tmp_path: Path) -
     assert removed[0] < 1e-12
 
 
-def _crossings(smap: SectionMap, n: int) -> list[tuple[float, np.ndarray]]:
-    out = []
-    for _ in range(n):
-        crossing = smap.walk(1)
-        out.append((crossing.time, master_state.get_states(smap.master)))
-    return out
-
-
 def test_restoring_a_saved_state_and_going_on_is_bit_identical(tmp_path: Path) -> None:
     """The biped with the 200 Hz prosthesis controller (its held torque) and a noisy, filtered, delayed sensor
     chain on the knee angle (generator position, filter and delay memories). Its last sample rides along too,
     but at a crossing the controller restarts its rate anyway (the domain changed): a controller that forgets
     its own state is caught by tests/test_orbit_python_controller.py, which saves inside a step."""
-    data = yaml.safe_load((ROOT / "scenarios/biped/prosthesis_s3.yaml").read_text())
-    for key in ("plant", "controllers"):
-        for entry in [data["plant"], *data["controllers"].values()]:
-            entry["fmu"] = str((ROOT / "scenarios/biped" / entry["fmu"]).resolve())
-    data["sensors"] = {"prosthesis_knee_angle": [{"type": "noise", "std": 2e-4}, {"type": "lowpass", "cutoff_hz": 60},
-                                                 {"type": "delay", "samples": 1}]}
-    path = tmp_path / "p3.yaml"
-    path.write_text(yaml.safe_dump(data))
-    scenario = load(path)
-    plan = prepare(scenario)
-    smap = SectionMap(plan, scenario.orbit)
-    try:
-        smap.walk(3)
-        saved = smap.save()
-        first = _crossings(smap, 4)
-        smap.evaluate(saved, saved.crossing.x * 1.01)  # elsewhere, to be undone
-        smap.walk(2)
-        smap.restore(saved)
-        second = _crossings(smap, 4)
-        smap.restore(saved)
-        third = _crossings(smap, 4)
-        smap.free(saved)
-    finally:
-        smap.close()
-        cleanup(plan)
+    first, second, third = save_walk_restore(tmp_path)
     for (t1, x1), (t2, x2), (t3, x3) in zip(first, second, third):
         assert t1 == t2 == t3
         assert np.array_equal(x1, x2) and np.array_equal(x1, x3)

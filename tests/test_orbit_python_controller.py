@@ -23,15 +23,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from conftest import ROOT, product_fmu
+from orbit_checks import save_walk_restore
 from orchestrator import master_state
 from orchestrator.cli import main
 from orchestrator.master import Master
-from orchestrator.orbit_map import SectionMap
 from orchestrator.recorder import Recorder, read_csv
 from orchestrator.runner import cleanup, prepare
 from orchestrator.scenario import load
@@ -132,59 +131,17 @@ def test_the_orbit_analysis_with_the_python_controller(tmp_path: Path, python_kn
         assert python["map_evaluations"] == c["map_evaluations"], label
 
 
-def _section_map(tmp_path: Path, knee: Path) -> tuple[SectionMap, object]:
-    """prosthesis_s3 with `knee` and a noisy, filtered, delayed knee-angle sensor (tests/test_orbit.py)."""
-    data = yaml.safe_load(SCENARIO.read_text())
-    data["plant"]["fmu"] = str((SCENARIO.parent / data["plant"]["fmu"]).resolve())
-    data["controllers"]["knee"]["fmu"] = str(knee)
-    data["sensors"] = {"prosthesis_knee_angle": [{"type": "noise", "std": 2e-4}, {"type": "lowpass", "cutoff_hz": 60},
-                                                 {"type": "delay", "samples": 1}]}
-    path = tmp_path / f"p3_{knee.stem}.yaml"
-    path.write_text(yaml.safe_dump(data))
-    scenario = load(path)
-    plan = prepare(scenario)
-    return SectionMap(plan, scenario.orbit), plan
-
-
-def _crossings(smap: SectionMap, n: int) -> list[tuple[float, np.ndarray]]:
-    out = []
-    for _ in range(n):
-        crossing = smap.walk(1)
-        out.append((crossing.time, master_state.get_states(smap.master)))
-    return out
-
-
-def _save_walk_restore(tmp_path: Path, knee: Path) -> list[list[tuple[float, np.ndarray]]]:
-    """The crossings after a save, after an excursion elsewhere and a restore, and after a second restore."""
-    smap, plan = _section_map(tmp_path, knee)
-    try:
-        smap.walk(3)
-        saved = smap.save()
-        first = _crossings(smap, 4)
-        smap.evaluate(saved, saved.crossing.x * 1.01)  # elsewhere, to be undone
-        smap.walk(2)
-        smap.restore(saved)
-        second = _crossings(smap, 4)
-        smap.restore(saved)
-        third = _crossings(smap, 4)
-        smap.free(saved)
-    finally:
-        smap.close()
-        cleanup(plan)
-    return [first, second, third]
-
-
 def test_restoring_a_saved_crossing_through_the_python_controller_is_bit_identical(tmp_path: Path, python_knee: Path,
                                                                                    pd_knee: Path) -> None:
     """tests/test_orbit.py's save/restore check with the Python controller: the co-simulation saved at a crossing
     (pythonfmu's fmi2GetFMUstate for the controller), an excursion, restored twice: the same crossings bit for bit,
     and the same as with pd_knee.fmu."""
-    first, second, third = _save_walk_restore(tmp_path, python_knee)
+    first, second, third = save_walk_restore(tmp_path, python_knee)
     for (t1, x1), (t2, x2), (t3, x3) in zip(first, second, third):
         assert t1 == t2 == t3
         assert np.array_equal(x1, x2) and np.array_equal(x1, x3)
     assert not np.array_equal(first[0][1], first[1][1])  # the crossings differ: the comparison can fail
-    reference = _save_walk_restore(tmp_path, pd_knee)[0]
+    reference = save_walk_restore(tmp_path, pd_knee)[0]
     for (t, x), (t_c, x_c) in zip(first, reference):
         assert t == t_c and np.array_equal(x, x_c)
 
