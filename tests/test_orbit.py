@@ -252,3 +252,35 @@ def test_the_jacobian_on_worker_processes_is_bit_identical(tmp_path: Path) -> No
     assert two["workers"] == 2 and one["workers"] == 1
     for key in ("fixed_point", "eigenvalues", "perturbation_sweep", "newton", "residual", "verdict"):
         assert one[key] == two[key], key
+
+
+def _walk_decay(tmp_path: Path, scenario: Path, signal: str = "k_thrust") -> float:
+    """The per-stride decay of a plain walk of the scenario towards its steady gait: the median ratio of
+    successive deviations of ``signal`` from its last value, sampled just after each residual heel strike
+    (the orbit's section); no finite differences, no Newton."""
+    from orchestrator.recorder import read_csv
+    from orchestrator.runner import run_scenario
+
+    out = tmp_path / scenario.stem
+    run_scenario(scenario, out, ["stop_time=70", "report=false"], progress=False)
+    data = read_csv(out / "result.csv")
+    state = data["human_state"]
+    strikes = np.flatnonzero((state[1:] == 124) & (state[:-1] != 124)) + 1
+    values = data[signal][strikes]
+    deviation = values - values[-1]
+    ratios = deviation[1:] / deviation[:-1]
+    window = (np.abs(deviation[:-1]) > 1e-3 * np.max(np.abs(deviation))) & (np.arange(len(ratios)) > 10)
+    return float(np.median(ratios[window][: 25]))
+
+
+@pytest.mark.parametrize("knee, band", [("damping", 0.08), ("powered", 0.15)])
+def test_the_stride_map_of_the_reduced_order_plant_matches_the_walks_own_decay(tmp_path: Path, knee: str,
+                                                                             band: float) -> None:
+    """At a constant 1.1 m/s under damping_knee.fmu and powered_knee.fmu: the stride map's spectral radius is the
+    rate at which a plain walk settles on its gait (the slow mode: the human controller's thrust adaptation).
+    The powered knee's map is rougher (its rotor and current loop), hence the wider band. Without the adaptation
+    among the map's states the radius was 0.34 against the walk's 0.83."""
+    scenario = ROOT / f"scenarios/orbit/stride_{knee}_1.1.yaml"
+    result, _ = analyse(scenario)
+    assert result.verdict == "stable"
+    assert abs(result.spectral_radius - abs(_walk_decay(tmp_path, scenario))) < band
