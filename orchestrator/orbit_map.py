@@ -85,20 +85,12 @@ class SectionMap:
         self.master = Master(plan, self.recorder)
         try:
             self.master.start()
-        except BaseException:
+            master_state.check_capable(self.master)
+            all_states = master_state.state_names(self.master)
+            self._check_states(spec, all_states)
+        except BaseException:  # the FMUs started are freed again
             self.master._shutdown()
             raise
-        master_state.check_capable(self.master)
-        all_states = master_state.state_names(self.master)
-        for i, name in enumerate(spec["states"]):
-            if name not in all_states:
-                raise ScenarioError(scenario.file, f"orbit.states[{i}]", f"{name!r} is not a continuous state of "
-                                    f"{plan.plant.path.name}", "one of " + ", ".join(all_states))
-        if len(set(spec["states"])) != len(spec["states"]):
-            raise ScenarioError(scenario.file, "orbit.states", "a state is listed twice", "distinct states")
-        if spec["constraints"] >= len(spec["states"]):
-            raise ScenarioError(scenario.file, "orbit.constraints", f"{spec['constraints']} constraints on "
-                                f"{len(spec['states'])} states leave no map", "fewer constraints than states")
         self.names: list[str] = list(spec["states"])
         self.all_states = all_states
         self.index = np.array([all_states.index(n) for n in self.names])
@@ -111,6 +103,18 @@ class SectionMap:
         self.evaluations = 0
         self._k = 0
         self._resume = False
+
+    def _check_states(self, spec: dict[str, Any], all_states: list[str]) -> None:
+        file, plant = self.plan.scenario.file, self.plan.plant.path.name
+        for i, name in enumerate(spec["states"]):
+            if name not in all_states:
+                raise ScenarioError(file, f"orbit.states[{i}]", f"{name!r} is not a continuous state of {plant}",
+                                    "one of " + ", ".join(all_states))
+        if len(set(spec["states"])) != len(spec["states"]):
+            raise ScenarioError(file, "orbit.states", "a state is listed twice", "distinct states")
+        if spec["constraints"] >= len(spec["states"]):
+            raise ScenarioError(file, "orbit.constraints", f"{spec['constraints']} constraints on "
+                                f"{len(spec['states'])} states leave no map", "fewer constraints than states")
 
     def close(self) -> None:
         self.master._shutdown()
