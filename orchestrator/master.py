@@ -463,8 +463,8 @@ class Master:
             self._section_hit = False
             self._at[:] = [self.plant.time, k]
             return True
-        self._read_plant()
-        if self.section():
+        if self.section():  # reads the section's output alone
+            self._read_plant()
             self._at[:] = [self.plant.time, k]
             return True
         return False

@@ -132,11 +132,17 @@ def save(master: Master) -> MasterState:
     return state
 
 
-def restore(master: Master, state: MasterState) -> None:
-    """Puts the co-simulation back to ``state`` (which stays valid: it can be restored again)."""
+def restore(master: Master, state: MasterState, replace: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """Puts the co-simulation back to ``state`` (which stays valid: it can be restored again); ``replace``
+    (indices, values): those of the plant's continuous states set (``fmi2SetContinuousStates``) before its
+    integrator starts there."""
     plant = master.plant
     assert plant is not None and state.owner is master
     plant.instance.setFMUstate(state.plant_fmu_state)
+    if replace is not None:
+        x = get_states(master)
+        x[replace[0]] = replace[1]
+        plant.instance.setContinuousStates(np.ascontiguousarray(x).ctypes.data_as(POINTER(c_double)), plant.nx)
     fields = state.plant
     for name in _PLANT_FIELDS:
         if name in fields:
@@ -224,12 +230,3 @@ def get_states(master: Master) -> np.ndarray:
     x = np.zeros(plant.nx)
     plant.instance.getContinuousStates(x.ctypes.data_as(POINTER(c_double)), plant.nx)
     return x
-
-
-def set_states(master: Master, x: np.ndarray) -> None:
-    """Sets the plant's continuous states (``fmi2SetContinuousStates``) and restarts its integrator there."""
-    plant = master.plant
-    assert isinstance(plant, MePlant)
-    values = np.ascontiguousarray(x, dtype=np.float64)
-    plant.instance.setContinuousStates(values.ctypes.data_as(POINTER(c_double)), plant.nx)
-    plant.restart_integrator()

@@ -298,8 +298,7 @@ def basin(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, dp: 
         start = x + size * scale * direction
         deviation, outcome = math.inf, "returned"
         try:
-            smap.restore(saved)
-            smap.set_x(start)
+            smap.restore(saved, start)
             for _ in range(periods):
                 crossing = smap.walk(spec["period"])
                 deviation = float(np.max(np.abs(crossing.x - x) / scale))

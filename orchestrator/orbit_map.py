@@ -174,21 +174,16 @@ class SectionMap:
         """The co-simulation where it stands (at a crossing)."""
         return Saved(master_state.save(self.master), self._last, self._crossing())
 
-    def restore(self, saved: Saved) -> None:
-        master_state.restore(self.master, saved.state)
+    def restore(self, saved: Saved, x: np.ndarray | None = None) -> None:
+        """Back to the saved crossing, with the map's states set to ``x`` when given."""
+        master_state.restore(self.master, saved.state, None if x is None else (self.index, x))
         self._last = saved.last
         self._k = saved.state.at[1]
         self._resume = True
 
-    def set_x(self, x: np.ndarray) -> None:
-        full = master_state.get_states(self.master)
-        full[self.index] = x
-        master_state.set_states(self.master, full)
-
     def evaluate(self, saved: Saved, x: np.ndarray, periods: int = 1) -> Crossing:
         """P(x) from the saved crossing: its state with the map's states set to x, ``periods`` periods on."""
-        self.restore(saved)
-        self.set_x(x)
+        self.restore(saved, x)
         self.evaluations += 1
         return self.walk(periods * self.spec["period"])
 

@@ -40,8 +40,7 @@ def evaluate_points(scenario: str, sets: list[str], controllers: list[str], data
     try:
         for x in points:
             try:
-                smap.restore(saved)
-                smap.set_x(x)
+                smap.restore(saved, x)
                 crossing = smap.walk(crossings)
                 out.append(("ok", crossing.x, crossing.time, crossing.grid_phase))
             except NoOrbit as exc:
