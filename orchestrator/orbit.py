@@ -45,12 +45,6 @@ SWEEP_AGREEMENT = 0.2  # the spectral radius at 10x and 0.1x the step within thi
 
 
 @dataclass
-class Jacobian:
-    matrix: np.ndarray  # DP in scaled coordinates
-    evaluations: int
-
-
-@dataclass
 class OrbitResult:
     names: list[str]
     scale: np.ndarray
@@ -99,7 +93,7 @@ def evaluate_here(smap: SectionMap, saved: Saved, points: list[np.ndarray]) -> l
 
 
 def jacobian(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, relative_step: float,
-             evaluate: Evaluator = evaluate_here) -> Jacobian:
+             evaluate: Evaluator = evaluate_here) -> np.ndarray:
     """DP at x in scaled coordinates (column j: the response to state j in units of its scale), central
     differences with the step ``relative_step`` (scaled); the 2n evaluations at once through ``evaluate``."""
     n = len(x)
@@ -114,7 +108,7 @@ def jacobian(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, r
     matrix = np.zeros((n, n))
     for j in range(n):
         matrix[:, j] = (images[2 * j].x - images[2 * j + 1].x) / (2.0 * relative_step) / scale
-    return Jacobian(matrix, 2 * n)
+    return matrix
 
 
 def reduce_to_section(matrix: np.ndarray, constraints: int) -> tuple[np.ndarray, list[float]]:
@@ -182,7 +176,7 @@ def _newton(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarray, re
         if residual <= spec["tolerance"]:
             break
         dp = jacobian(smap, saved, x, scale, spec["perturbation"], evaluate)
-        step = np.linalg.solve(dp.matrix - np.eye(len(x)), -(crossing.x - x) / scale) * scale
+        step = np.linalg.solve(dp - np.eye(len(x)), -(crossing.x - x) / scale) * scale
         factor, accepted = 1.0, False
         for _halving in range(7):
             trial = x + factor * step
@@ -236,14 +230,14 @@ def _multipliers(smap: SectionMap, saved: Saved, x: np.ndarray, scale: np.ndarra
                 raise
             result.sweep.append({"perturbation": step, "spectral_radius": None, "no_orbit": exc.reason})
             continue
-        multipliers, removed = reduce_to_section(dp.matrix, spec["constraints"])
+        multipliers, removed = reduce_to_section(dp, spec["constraints"])
         result.sweep.append({"perturbation": step, "spectral_radius": float(np.max(np.abs(multipliers))),
                              "removed_singular_values": removed})
         if factor == 1.0:
             result.eigenvalues = multipliers[np.argsort(-np.abs(multipliers))]
-            result.all_eigenvalues = np.linalg.eigvals(dp.matrix)
+            result.all_eigenvalues = np.linalg.eigvals(dp)
             result.removed_singular_values = removed
-            result.jacobian = dp.matrix
+            result.jacobian = dp
     chosen = float(np.max(np.abs(result.eigenvalues)))
     neighbours = [e["spectral_radius"] for e in result.sweep
                   if e["perturbation"] in (spec["perturbation"] * 10.0, spec["perturbation"] * 0.1)]
