@@ -68,6 +68,7 @@ class OrbitResult:
     evaluations: int = 0
     wall_time: float = 0.0
     trajectory: dict[str, np.ndarray] | None = None
+    section_output: str = ""  # the plant output whose change marks a crossing (the trajectory breaks there)
     jacobian: np.ndarray | None = None  # DP at the fixed point, scaled
     failed_state: dict[str, float] | None = None  # the plant's states where a map evaluation ended without orbit
     jacobian_consistent: bool | None = None  # the step-size sweep agrees around the chosen step (SWEEP_AGREEMENT)
@@ -127,7 +128,7 @@ def find_orbit(smap: SectionMap, progress: Callable[[str], None] | None = None, 
     started = wallclock.perf_counter()
     spec = smap.spec
     say = progress or (lambda text: None)
-    result = OrbitResult(names=smap.names, scale=np.ones(len(smap.names)))
+    result = OrbitResult(names=smap.names, scale=np.ones(len(smap.names)), section_output=smap.output)
     try:
         start = smap.walk(max(1, spec["settle"] * spec["period"]))
     except NoOrbit as exc:

@@ -1,9 +1,11 @@
 """orbit.png: the multipliers in the unit circle, the limit cycle's phase portraits and Newton's convergence.
 
 Phase portraits along one period from the fixed point: a state against the listed state that is its rate (the
-one whose recorded values match the state's numerical derivative within ``RATE_MATCH``: q against qd, without
+one whose recorded values, integrated, match the state's change within ``RATE_MATCH``: q against qd, without
 knowing the plant's names), else against its numerical derivative (``numpy.gradient``); states with a rate
 first, then those that move most over the period (range in units of their scale), ``PORTRAIT_STATES`` of them.
+A period of several crossings (the biped with a prosthesis: two steps) has jumps at the crossings inside it
+(the impact): derivatives are taken, and curves drawn, between them (where the section's output changes).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np  # noqa: E402
 from orchestrator.orbit import SPREAD_PERIODS, OrbitResult  # noqa: E402
 
 PORTRAIT_STATES = 4  # the 2 x 3 figure's free panels
-RATE_MATCH = 0.2  # relative RMS difference between a state's numerical derivative and its rate
+RATE_MATCH = 0.2  # relative RMS difference between a state's change and its rate's integral
 
 
 def _series(trajectory: dict[str, np.ndarray], name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -27,18 +29,40 @@ def _series(trajectory: dict[str, np.ndarray], name: str) -> tuple[np.ndarray, n
     return np.asarray(trajectory["time"])[keep], np.asarray(trajectory[name], dtype=float)[keep]
 
 
-def _rate_of(trajectory: dict[str, np.ndarray], name: str, others: list[str]) -> str | None:
-    """The listed state whose values are ``name``'s time derivative, or None."""
+def _pieces(trajectory: dict[str, np.ndarray], section_output: str) -> list[slice]:
+    """The stretches of the kept rows between the crossings inside the period."""
+    if section_output not in trajectory:
+        return [slice(None)]
+    marks = _series(trajectory, section_output)[1]
+    cuts = [0, *(np.flatnonzero(np.diff(marks) != 0) + 1), len(marks)]
+    return [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b - a >= 3]
+
+
+def _derivative(t: np.ndarray, v: np.ndarray, pieces: list[slice]) -> np.ndarray:
+    """The numerical derivative within each piece, NaN elsewhere."""
+    out = np.full_like(v, np.nan)
+    for piece in pieces:
+        out[piece] = np.gradient(v[piece], t[piece])
+    return out
+
+
+def _rate_of(trajectory: dict[str, np.ndarray], name: str, others: list[str], pieces: list[slice]) -> str | None:
+    """The listed state whose values are ``name``'s time derivative: integrated over each piece it gives the
+    state's change within ``RATE_MATCH`` (relative RMS; integrating is robust where sampling is coarse for a
+    fast motion, differentiating is not), or None."""
     t, v = _series(trajectory, name)
-    derivative = np.gradient(v, t)
-    size = float(np.sqrt(np.mean(derivative ** 2)))
+    change = np.concatenate([v[p] - v[p][0] for p in pieces])
+    size = float(np.sqrt(np.mean(change ** 2))) if len(change) else 0.0
     if size == 0.0:
         return None
     best, error = None, RATE_MATCH
     for other in others:
         if other == name:
             continue
-        difference = float(np.sqrt(np.mean((_series(trajectory, other)[1] - derivative) ** 2))) / size
+        r = _series(trajectory, other)[1]
+        integral = np.concatenate([np.concatenate([[0.0], np.cumsum(0.5 * (r[p][1:] + r[p][:-1]) * np.diff(t[p]))])
+                                   for p in pieces])
+        difference = float(np.sqrt(np.mean((integral - change) ** 2))) / size
         if difference < error:
             best, error = other, difference
     return best
@@ -51,7 +75,8 @@ def portraits(result: OrbitResult) -> list[tuple[str, str | None]]:
         return []
     recorded = [n for n in result.names if n in trajectory]
     scale = dict(zip(result.names, result.scale))
-    rates = {n: _rate_of(trajectory, n, recorded) for n in recorded}
+    pieces = _pieces(trajectory, result.section_output)
+    rates = {n: _rate_of(trajectory, n, recorded, pieces) for n in recorded}
     is_rate = {r for r in rates.values() if r is not None}
     movement = {n: float(np.ptp(trajectory[n])) / scale[n] for n in recorded}
     order = sorted(recorded, key=lambda n: (rates[n] is None, n in is_rate, -movement[n]))
@@ -99,10 +124,12 @@ def write_orbit_report(path: Path, name: str, result: OrbitResult) -> None:
     newton.set_xlabel("iteration")
     newton.grid(True, which="both", alpha=0.3)
 
+    pieces = _pieces(trajectory, result.section_output) if panels else []
     for ax, (state, rate) in zip(axes[2:], panels):
         t, values = _series(trajectory, state)
-        speed = _series(trajectory, rate)[1] if rate is not None else np.gradient(values, t)
-        ax.plot(values, speed, color="C2")
+        speed = _series(trajectory, rate)[1] if rate is not None else _derivative(t, values, pieces)
+        for piece in pieces:
+            ax.plot(values[piece], speed[piece], color="C2")
         ax.plot(values[:1], speed[:1], "o", color="C3", label="first sample after the section")
         ax.legend(fontsize=8)
         ax.set_title(f"{state} over one period")
