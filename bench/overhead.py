@@ -1,6 +1,6 @@
 """The master's own time per communication step of a Co-Simulation run: wall time minus the plant's doStep.
 
-    python -m bench.overhead [--runs N] [--csv inline|process|auto] [--set KEY=VALUE ...]
+    python -m bench.overhead [--runs N] [--set KEY=VALUE ...]
 
 Runs ``scenarios/walk_40s_damping.yaml`` with the plant as Co-Simulation (report off) N times in this process,
 timing the plant's doStep: inside the master's C loop by its own timing (``orchestrator.csloop``, which adds a
@@ -11,7 +11,6 @@ one line per run and the medians: wall time, doStep, the rest, the rest per step
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import tempfile
 import time
@@ -56,11 +55,8 @@ def timed_runs(runs: int, sets: list[str]) -> list[dict[str, Any]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=5)
-    parser.add_argument("--csv", default=None, help="ORCHESTRATOR_CSV for the runs")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
-    if args.csv:
-        os.environ["ORCHESTRATOR_CSV"] = args.csv
     results = timed_runs(args.runs, args.sets)
     for r in results:
         print(f"{r['status']:9s} wall {r['wall']:.3f} s  doStep {r['do_step']:.3f} s  rest {r['rest']:.3f} s "

@@ -14,8 +14,7 @@ Modules, one job each:
   rows       the row plan: where each recorded column comes from; the row of a communication point
   fmi        direct FMI calls on buffers built once (readers, writers, input setters)
   batch      several FMI calls or row cells in one call into C (fmicalls.c), or in Python
-  recorder   result.csv written as the run goes
-  csvtext    result.csv's text: repr of every float (the C formatter floattext.c, or Python)
+  recorder   result.csv written as the run goes (pyarrow's CSV writer, in a thread)
   cbuild     finds the C helpers (*.c here) that pip install builds into orchestrator/ext/
   metrics    gait metrics from recorded signals
   report     report.png

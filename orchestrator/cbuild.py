@@ -1,8 +1,7 @@
 """The master's C helpers, built at install time (``pip install -e .``: pyproject.toml's ``ext-modules``).
 
 A helper is one C file next to this module (``orchestrator/<name>.c``, with the headers of this folder it
-includes), built into the package ``orchestrator.ext``: the CPython extension modules ``csloop``, ``fmicalls`` and
-``floattext``, and ``cvode_callbacks``, a plain shared library that ``orchestrator.native`` loads with ctypes.
+includes), built into the package ``orchestrator.ext``: the CPython extension modules ``csloop`` and ``fmicalls``, and ``cvode_callbacks``, a plain shared library that ``orchestrator.native`` loads with ctypes.
 Nothing is compiled at run time. With ``ORCHESTRATOR_NATIVE=0`` ``load`` returns None and the callers use their
 Python code (same results, slower); a helper that is missing is an error that says how to build it.
 """

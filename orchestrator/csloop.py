@@ -10,7 +10,7 @@ rows (the recorder writes it), the progress display, the fall, the end, a failed
 
 It runs when everything of the run is of a kind it knows: the plant and every controller on the direct calls
 (``orchestrator.fmi``), every controller's inputs Real (``_Controller.direct``), schedules and inputs of
-numbers, recorded columns from buffers, the block recorder (not ``writer="csv"``); every sensor stage is. The
+numbers, recorded columns from buffers; every sensor stage is. The
 IIR filters (lowpass, butterworth) compute what ``scipy.signal.lfilter`` computes, in its order of
 operations. Otherwise, or without the compiled module, the Python loop runs.
 """
@@ -284,8 +284,6 @@ class CsLoop:
         rows, p = master.rows, self.program
         if rows.other:
             raise Unsupported("recorded columns read by name")
-        if master.recorder._csv is not None:
-            raise Unsupported("the csv.writer recorder")
         sensed = [-1] * max(len(self.chains), 1)
         for column, chain in rows.sensed:
             if sensed[chain_index[id(chain)]] >= 0:

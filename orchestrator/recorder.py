@@ -1,171 +1,81 @@
 """result.csv, written as the run goes; the rows are also kept in memory for the metrics and the report.
 
-Rows are collected in numpy blocks and written a block at a time: when a block is full (``block_rows``) or
-``flush_seconds`` of wall time after the last write, and at the end (``close``, also after a failure), each
-write flushed, so a crash loses at most that last block's rows. Every value is written as Python's ``repr``
-of the float (the shortest text that reads back to the same double; ``nan``, ``inf``), lines end in CRLF, as
-``csv.writer`` writes them.
-
-Formatting floats is the costly part: ``csvtext`` formats with its C formatter, or, more slowly, with
-Python's ``repr`` with ``ORCHESTRATOR_NATIVE=0``. ``writer="inline"`` formats in the
-run's process. With ``writer="process"`` a small helper process formats (with the same C formatter, or
-``repr``) and writes the blocks while the run goes on, on another core; the parent keeps every row, waits for
-the helper at ``close`` and, should the helper have failed, writes the file itself. That pays only when a
-core is free: ``writer="auto"`` (the default) takes the helper when the machine has at least two cores and
-its load average is below cores − 0.5 (one core about idle: a run of ours that just ended still counts about 1
-in the last minute's average), else formats in-process (several runs in parallel are better off that way). ``writer="csv"`` is the reference path: ``csv.writer`` row by row, flushed after every row.
-``ORCHESTRATOR_CSV=auto|process|inline|csv`` sets the default. The file is the same either way.
+Rows are collected in numpy blocks. A block is handed to a writer thread when it is full (``block_rows``) or
+``flush_seconds`` of wall time after the last hand-over, and at the end (``close``, also after a failure). The
+thread formats it with pyarrow's CSV writer (shortest round-trip text of every double: each value reads back
+bit for bit; ``nan``, ``inf``), appends it and flushes, so a crash loses at most the rows not yet handed over.
+The formatting runs in pyarrow's C++ without the GIL, on another core while the run goes on. The header line
+is written first by ``csv.writer``, so the file is what ``fmpy.util.read_csv`` reads.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-import os
 import queue
-import subprocess
-import sys
 import threading
 import time as wallclock
 from pathlib import Path
-from typing import IO, Any
-
 import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pa_csv
 
-from orchestrator import batch, csvtext
-from orchestrator.csvtext import format_rows
+from orchestrator import batch
 
-__all__ = ["Recorder", "format_rows", "read_csv"]
-
-# The helper: reads blocks (8-byte little-endian length + float64 values) from stdin, appends their lines,
-# formatted by the compiled formatter when its file is given (argv[3]; csvtext), else with repr.
-_HELPER = r"""
-import array, sys
-path, ncols = sys.argv[1], int(sys.argv[2])
-text = None
-if len(sys.argv) > 3:
-    try:
-        import importlib.machinery, importlib.util
-        loader = importlib.machinery.ExtensionFileLoader("floattext", sys.argv[3])
-        spec = importlib.util.spec_from_file_location("floattext", sys.argv[3], loader=loader)
-        module = importlib.util.module_from_spec(spec)
-        loader.exec_module(module)
-        text = module.text
-    except Exception:
-        text = None
-source = sys.stdin.buffer
-with open(path, "ab") as out:
-    while True:
-        head = source.read(8)
-        if len(head) < 8:
-            break
-        data = source.read(int.from_bytes(head, "little"))
-        if text is not None:
-            out.write(text(data, ncols))
-        else:
-            values = array.array("d")
-            values.frombytes(data)
-            v = values.tolist()
-            out.write("".join(",".join(map(repr, v[i:i + ncols])) + "\r\n"
-                              for i in range(0, len(v), ncols)).encode("ascii"))
-        out.flush()
-"""
-
-
-def _idle_core() -> bool:
-    """At least two cores, and the load average (of the last minute) below cores - 0.5: one about idle. (At
-    cores - 1, the load a run that just ended leaves in the average would make back-to-back runs on two cores
-    format in-process.)"""
-    cores = os.cpu_count() or 1
-    try:
-        load = os.getloadavg()[0]
-    except (AttributeError, OSError):
-        return False
-    return cores >= 2 and load < cores - 0.5
-
-
-def _legacy_cell(v: Any) -> Any:
-    return repr(float(v)) if isinstance(v, float) and math.isfinite(v) else v
+__all__ = ["Recorder", "read_csv"]
 
 
 class Recorder:
     """Writes time + the recorded columns; keeps the rows for metrics and the report (``arrays``)."""
 
-    def __init__(self, path: Path | None, names: list[str], block_rows: int = 256, flush_seconds: float = 0.5,
-                 writer: str | None = None) -> None:
+    def __init__(self, path: Path | None, names: list[str], block_rows: int = 256,
+                 flush_seconds: float = 0.5) -> None:
         self.names = names
         self.path = path
         self.width = len(names) + 1
         self.block_rows = max(1, block_rows)
         self.flush_seconds = flush_seconds
-        self.writer = writer or os.environ.get("ORCHESTRATOR_CSV", "auto").strip().lower()
-        if self.writer == "auto":
-            self.writer = "process" if _idle_core() else "inline"
-        self._blocks: list[np.ndarray] = []  # written blocks
+        self.write_error: str | None = None  # why result.csv could not be written, once it could not
+        self._blocks: list[np.ndarray] = []  # handed-over blocks
         self._block = np.empty((self.block_rows, self.width), dtype=np.float64)
         self._block_address = self._block.ctypes.data
         self._n = 0  # rows in the current block
         self._last_write = wallclock.perf_counter()
-        self._handle: IO[str] | None = None  # csv.writer's
-        self._binary: IO[bytes] | None = None  # the block writer's
-        self._csv: Any = None
-        self._helper: subprocess.Popen[bytes] | None = None
-        self._queue: queue.SimpleQueue[memoryview | None] | None = None
+        self._queue: queue.SimpleQueue[pa.RecordBatch | None] | None = None
+        self._schema = pa.schema([(name, pa.float64()) for name in ["time", *names]])
         self._thread: threading.Thread | None = None
-        self._helper_failed = False
         if path is None:
             return
         with path.open("w", newline="") as handle:
             csv.writer(handle).writerow(["time", *names])
-        if self.writer == "csv":
-            self._handle = path.open("a", newline="")
-            self._csv = csv.writer(self._handle)
-        elif self.writer == "process":
-            self._start_helper(path)
-        else:
-            self._binary = path.open("ab")
-
-    # ---- the helper process ----------------------------------------------------------------------------------
-    def _start_helper(self, path: Path) -> None:
-        try:
-            formatter = csvtext.native()
-            extra = [str(formatter.module.__file__)] if formatter is not None else []
-            self._helper = subprocess.Popen([sys.executable, "-I", "-S", "-c", _HELPER, str(path), str(self.width),
-                                             *extra], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
-        except OSError:
-            self.writer = "inline"
-            self._binary = path.open("ab")
-            return
+        handle_out = pa.OSFile(str(path), "ab")  # pyarrow's own file: its writes need no GIL, a Python file's do
         self._queue = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._feed, name="result.csv writer", daemon=True)
+        self._thread = threading.Thread(target=self._write_blocks, args=(handle_out,), name="result.csv writer",
+                                        daemon=True)
         self._thread.start()
 
-    def _feed(self) -> None:
-        assert self._queue is not None and self._helper is not None and self._helper.stdin is not None
-        pipe = self._helper.stdin
-        while True:
-            item = self._queue.get()
-            if item is None:
-                break
-            if self._helper_failed:
-                continue
-            try:
-                pipe.write(len(item).to_bytes(8, "little"))
-                pipe.write(item)
-                pipe.flush()
-            except OSError:
-                self._helper_failed = True
-        try:
-            pipe.close()
-        except OSError:
-            self._helper_failed = True
+    # ---- the writer thread -----------------------------------------------------------------------------------
+    def _write_blocks(self, out: pa.NativeFile) -> None:
+        """Writes the record batches handed over; nothing here but pyarrow's writer, which runs without the GIL
+        (Python work in this thread would keep the run's thread waiting for the GIL after each of its C calls)."""
+        assert self._queue is not None
+        options = pa_csv.WriteOptions(include_header=False)
+        with out:
+            while (rows := self._queue.get()) is not None:
+                if self.write_error is None:
+                    try:
+                        pa_csv.write_csv(rows, out, options)  # written through to the file: unbuffered
+                    except (OSError, pa.ArrowException) as exc:
+                        self.write_error = f"{self.path}: {getattr(exc, 'strerror', None) or exc}"
+
+    def _record_batch(self, block: np.ndarray) -> pa.RecordBatch:
+        n = len(block)
+        values = pa.array(np.ascontiguousarray(block.T).ravel())  # column after column
+        return pa.RecordBatch.from_arrays([values.slice(i * n, n) for i in range(self.width)], schema=self._schema)
 
     # ---- rows ----------------------------------------------------------------------------------------------
     def sample(self, time: float, values: list[float]) -> None:
         """One row: time and the values in column order."""
-        if self._csv is not None:
-            self._csv.writerow([_legacy_cell(v) for v in [time, *values]])
-            self._handle.flush()  # type: ignore[union-attr]
         row = self._block[self._n]
         row[0] = time
         row[1:] = values
@@ -175,9 +85,6 @@ class Recorder:
 
     def sample_row(self, row: np.ndarray) -> None:
         """One row as an array: time first, then the columns."""
-        if self._csv is not None:
-            self.sample(float(row[0]), row[1:].tolist())
-            return
         self._block[self._n] = row
         self._n += 1
         if self._n == self.block_rows or wallclock.perf_counter() - self._last_write > self.flush_seconds:
@@ -195,7 +102,7 @@ class Recorder:
 
     def sample_bound(self) -> None:
         """``sample_row`` of the bound row (copied by the compiled fmicalls.copy when there is one)."""
-        if self._copy is None or self._csv is not None:
+        if self._copy is None:
             self.sample_row(self._bound)
             return
         size = 8 * self.width
@@ -236,31 +143,15 @@ class Recorder:
         self._n = 0
         self._last_write = wallclock.perf_counter()
         if self._queue is not None:
-            self._queue.put(memoryview(block).cast("B"))  # the block is not changed afterwards
-        elif self._binary is not None:
-            csvtext.write_block(self._binary, block)
-            self._binary.flush()
+            self._queue.put(self._record_batch(block))
 
     def close(self) -> None:
+        """Hands over the last rows and waits until every block is in the file."""
         self._write_block()
-        if self._queue is not None:
+        if self._queue is not None and self._thread is not None:
             self._queue.put(None)
-            assert self._thread is not None and self._helper is not None
             self._thread.join()
-            code = self._helper.wait()
-            self._queue = None
-            if code != 0 or self._helper_failed:  # write everything here instead
-                assert self.path is not None
-                with self.path.open("w", newline="") as handle:
-                    csv.writer(handle).writerow(["time", *self.names])
-                with self.path.open("ab") as binary:
-                    for block in self._blocks:
-                        csvtext.write_block(binary, block)
-        for handle in (self._handle, self._binary):
-            if handle is not None:
-                handle.flush()
-                handle.close()
-        self._handle = self._binary = None
+        self._queue = None
 
     @property
     def rows(self) -> int:

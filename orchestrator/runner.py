@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -143,6 +144,10 @@ def _run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, A
         result: RunResult = master.run()
     finally:
         display.close()
+    if recorder.write_error is not None:  # a run whose rows did not all reach result.csv has not completed
+        result = dataclasses.replace(result, status="failed" if result.status == "completed" else result.status,
+                                     reason="; ".join(filter(None, [result.reason, "result.csv is incomplete: "
+                                                                    + recorder.write_error])))
     data = recorder.arrays()
     summary: dict[str, Any] = {
         "status": result.status,

@@ -2,10 +2,8 @@
 
 Fast: FMI calls straight into the FMUs' C functions (orchestrator.fmi, orchestrator.cvode), batched through the
 compiled fmicalls module or one by one in Python (orchestrator.batch), CVODE's callbacks (right-hand side, root
-function, Newton matrix, linear solver) in C (orchestrator.native) or in Python, rows written in blocks
-(in-process or by a helper process, formatted by the compiled floattext module or in Python). Reference
-(ORCHESTRATOR_FMI=fmpy, ORCHESTRATOR_CSV=csv): FMPy's wrappers and its CVodeSolver (with the same
-NewtonSystem), csv.writer row by row. Both runs happen here, on scenarios/stand.yaml as shipped and varied so
+function, Newton matrix, linear solver) in C (orchestrator.native) or in Python. Reference
+(ORCHESTRATOR_FMI=fmpy): FMPy's wrappers and its CVodeSolver (with the same NewtonSystem). Both runs happen here, on scenarios/stand.yaml as shipped and varied so
 that events, noise, filters and delays are on the path too.
 """
 
@@ -18,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from orchestrator import batch, csvtext, native, recorder
+from orchestrator import batch, native, recorder
 from orchestrator.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,11 +39,6 @@ CASES = {
 }
 
 
-def _text(path: Path) -> str:
-    with path.open(newline="") as handle:
-        return handle.read()
-
-
 def _run(out: Path, sets: list[str]) -> dict:
     return run_scenario(STAND, out, ["report=false", *sets], progress=False)
 
@@ -57,16 +50,12 @@ def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
     if case.endswith("python_callbacks"):
         monkeypatch.setattr(native, "_tried", True)
         monkeypatch.setattr(native, "_loaded", None)
-    if case.endswith("python_batches"):  # no compiled fmicalls or floattext: their Python fallbacks
+    if case.endswith("python_batches"):  # no compiled fmicalls: its Python fallback
         monkeypatch.setattr(batch, "_looked_up", True)
         monkeypatch.setattr(batch, "_module", None)
-        monkeypatch.setattr(csvtext, "_loaded", True)
-        monkeypatch.setattr(csvtext, "_native", None)
-        monkeypatch.setenv("ORCHESTRATOR_CSV", "inline")
     fast = _run(tmp_path / "fast", sets)
     monkeypatch.undo()
     monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
-    monkeypatch.setenv("ORCHESTRATOR_CSV", "csv")
     reference = _run(tmp_path / "reference", sets)
     assert fast["status"] == reference["status"] == "completed", (fast["reason"], reference["reason"])
     assert fast["events"] == reference["events"]
@@ -102,7 +91,6 @@ def test_model_exchange_passes_and_input_restarts_run_in_c(built_fmus: Path, tmp
     assert counts["run"] >= fast["steps"]  # a pass per interval at least
     assert counts["input_restart"] > 50
     monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
-    monkeypatch.setenv("ORCHESTRATOR_CSV", "csv")
     reference = run_scenario(WALK, tmp_path / "reference", sets, progress=False)
     assert fast["status"] == reference["status"] == "completed"
     assert fast["events"] == reference["events"] and fast["events"]["count"] > 5
@@ -157,50 +145,3 @@ def test_newton_system_is_the_same_on_every_path(own_linear_solver: bool, built_
         assert setups == 0  # SUNDIALS' dense solver did the work
 
 
-def test_inline_writer_matches_helper_process(built_fmus: Path, tmp_path: Path,
-                                              monkeypatch: pytest.MonkeyPatch) -> None:
-    """The in-process block writer writes the same file as the helper process, and as the helper's fallback."""
-    files = {}
-    for mode in ("process", "inline", "csv"):
-        monkeypatch.setenv("ORCHESTRATOR_CSV", mode)
-        _run(tmp_path / mode, ["stop_time=1.0"])
-        files[mode] = (tmp_path / mode / "result.csv").read_bytes()
-    monkeypatch.setenv("ORCHESTRATOR_CSV", "process")
-    monkeypatch.setattr(recorder, "_HELPER", "import sys; sys.exit(3)")  # a helper that dies: written here instead
-    _run(tmp_path / "broken", ["stop_time=1.0"])
-    files["broken helper"] = (tmp_path / "broken" / "result.csv").read_bytes()
-    assert len(set(files.values())) == 1, [m for m in files if files[m] != files["csv"]]
-
-
-@pytest.mark.parametrize("mode", ["inline", "process"])
-def test_rows_reach_the_file_as_the_run_goes(mode: str, tmp_path: Path) -> None:
-    """A full block is written (and flushed) at once, the rest at close; the rows stay in memory too."""
-    path = tmp_path / "result.csv"
-    rec = recorder.Recorder(path, ["a", "b"], block_rows=2, flush_seconds=3600.0, writer=mode)
-    rec.sample(0.0, [1.0, 0.1])
-    rec.sample(0.005, [float("nan"), -0.0])
-    rec.sample(0.01, [float("inf"), 2.5])
-    expected = "time,a,b\r\n0.0,1.0,0.1\r\n0.005,nan,-0.0\r\n"
-    deadline = time.monotonic() + 10.0  # the helper process writes asynchronously
-    while _text(path) != expected and mode == "process" and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert _text(path) == expected
-    rec.close()
-    assert _text(path) == expected + "0.01,inf,2.5\r\n"
-    assert rec.arrays()["b"].tolist()[2] == 2.5 and rec.rows == 3
-
-
-def test_block_formatter_writes_what_repr_writes() -> None:
-    """format_rows (texts reused down a column) against repr cell by cell, on awkward values."""
-    import numpy as np
-
-    rng = np.random.default_rng(7)
-    pool = np.array([0.0, -0.0, 1.0, np.nan, -np.nan, np.inf, -np.inf, 0.1, 1e-300, 5e-324,
-                     1.7976931348623157e308, 123456.789])
-    for _ in range(100):
-        n, m = int(rng.integers(1, 40)), int(rng.integers(1, 12))
-        block = rng.choice(pool, (n, m))
-        fresh = rng.random((n, m)) < 0.5
-        block[fresh] = rng.standard_normal(int(fresh.sum())) * 10.0 ** rng.integers(-12, 12, int(fresh.sum()))
-        expected = "".join(",".join(repr(v) for v in row) + "\r\n" for row in block.tolist())
-        assert recorder.format_rows(block) == expected
