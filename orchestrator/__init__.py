@@ -13,16 +13,20 @@ Modules, one job each:
   csloop     the same loop in C for a Co-Simulation plant (csloop.c)
   rows       the row plan: where each recorded column comes from; the row of a communication point
   fmi        direct FMI calls on buffers built once (readers, writers, input setters)
-  batch      several FMI calls or row cells in one call into C (fmicalls.c), or in Python
+  batch      several FMI calls or row cells in one call into C (fmicalls.c)
   recorder   result.csv written as the run goes (pyarrow's CSV writer, in a thread)
   cbuild     finds the C helpers (*.c here) that pip install builds into orchestrator/ext/
+  cstructs   the ctypes side of the C helpers' structs, from their own description (cstruct.h)
+  cvode, native  CVODE for the Model-Exchange plant, its callbacks in C (cvode_callbacks.c)
   metrics    gait metrics from recorded signals
   report     report.png
   progress   terminal progress display
   runner     run a scenario end to end: summary.json, metrics, report
   results_folder  a run's claim on its results folder: lock, old files, atomic writes
   biped_metrics, biped_report  the biped's metrics and report.png
-  cli        python -m orchestrator run | validate | info
+  master_state, orbit_map, orbit, orbit_parallel, orbit_run, orbit_report  the orbit analysis
+  sweep, workers  sweeps on supervised worker processes
+  cli        python -m orchestrator run | sweep | orbit | validate | info
 """
 
 __version__ = "0.1.0"

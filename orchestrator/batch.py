@@ -3,16 +3,16 @@
 A ctypes call costs interpreter work whatever it does, and a communication step makes a dozen FMI calls.
 ``CallList`` makes a fixed list of them (``fmi2Get/Set<Type>`` on buffers set up once, ``fmi2DoStep``) in order
 through one call of the extension module ``fmicalls`` (``fmicalls.c``, built at install time), and ``Gather``
-copies values from buffers into cells of a row.
-With ``ORCHESTRATOR_NATIVE=0`` both do the same in Python through
-ctypes: the same FMI calls in the same order, the same values. A status above fmi2Warning raises FMPy's
-``FMICallException`` naming the failing call's function, as a single call would.
+copies values from buffers into cells of a row. Their tables are arrays of the C structs ``Call`` and
+``Gather`` (declared in ``fmicalls.h``; the ctypes side built from the module's description, ``cstructs``). A
+status above fmi2Warning raises FMPy's ``FMICallException`` naming the failing call's function, as a single
+call would.
 """
 
 from __future__ import annotations
 
 import ctypes
-from ctypes import c_long, c_void_p
+from ctypes import addressof, c_long, c_void_p
 from dataclasses import dataclass
 from functools import partial
 from types import ModuleType
@@ -21,29 +21,27 @@ from typing import Any
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrator import cbuild
+from orchestrator import cbuild, cstructs
 
-FMI2_WARNING = 1
 INDEX = np.dtype(c_long)  # the C code's index type
-assert ctypes.sizeof(c_long) == ctypes.sizeof(c_void_p) == 8, "the C structs are arrays of 8-byte words"
 
 _module: ModuleType | None = None
-_looked_up = False
+_structs: dict[str, Any] = {}
 
 
-def module() -> ModuleType | None:
-    """The compiled ``fmicalls`` (None: the Python fallback)."""
-    global _module, _looked_up
-    if not _looked_up:
-        _looked_up = True
+def module() -> ModuleType:
+    """The extension module ``fmicalls``."""
+    global _module
+    if _module is None:
         _module = cbuild.load("fmicalls")
+        _structs.update(cstructs.structures(_module.describe()))
     return _module
 
 
-def forget() -> None:
-    """Look the compiled module up again (tests switch ORCHESTRATOR_NATIVE)."""
-    global _module, _looked_up
-    _module, _looked_up = None, False
+def struct(name: str) -> Any:
+    """The ctypes Structure of fmicalls.h's struct ``name`` (Call, Gather)."""
+    module()
+    return _structs[name]
 
 
 def address(function: Any) -> int:
@@ -72,35 +70,23 @@ class CallList:
 
     def __init__(self, calls: list[Call]) -> None:
         self.calls = calls
-        self._native = module() if calls else None
-        # the C struct Call of every call: kind, function, component, refs, n, values
-        self._table = np.array([[1 if c.step else 0, address(c.function), c.component, c.refs, c.n, c.values]
-                                for c in calls], dtype=np.uint64).reshape(len(calls), 6)
-        self._words = memoryview(self._table.reshape(-1))
-        self._args = (self._table.ctypes.data, len(calls))
+        self._native = module()
+        self._table = (struct("Call") * max(len(calls), 1))()
+        for entry, c in zip(self._table, calls):
+            entry.kind, entry.function, entry.component = (1 if c.step else 0), address(c.function), c.component
+            entry.refs, entry.n, entry.values = c.refs, c.n, c.values
+        self.address = addressof(self._table) if calls else 0  # of the table, for C code that runs it too
+        self._args = (self.address, len(calls))
 
     def set_count(self, index: int, n: int) -> None:
         """How many values call ``index`` passes from now on."""
         self.calls[index].n = n
-        self._words[6 * index + 4] = n
+        self._table[index].n = n
 
     def run(self) -> None:
-        native = self._native
-        if native is not None:
-            failed = native.calls(*self._args)
-            if failed >= 0:
-                raise FMICallException(function=self.calls[failed >> 3].name, status=failed & 7)
-            return
-        for call in self.calls:
-            if call.step:
-                t, h = (ctypes.c_double * 2).from_address(call.refs)
-                status = call.function(call.component, t, h, 1)
-            elif call.n == 0:
-                continue
-            else:
-                status = call.function(call.component, call.refs, call.n, call.values)
-            if status > FMI2_WARNING:
-                raise FMICallException(function=call.name, status=status)
+        failed = self._native.calls(*self._args)
+        if failed >= 0:
+            raise FMICallException(function=self.calls[failed >> 3].name, status=failed & 7)
 
 
 class Gather:
@@ -115,21 +101,14 @@ class Gather:
                       for source, src, dst in parts if len(src)]
         for source, _, _ in self.parts:
             assert source.dtype in (np.float64, np.int32) and source.flags.c_contiguous
-        self._native = module() if self.parts else None
-        # the C struct Gather of every part: kind, source, source indices, row indices, n
-        self._table = np.array([[0 if source.dtype == np.float64 else 1, source.ctypes.data, src.ctypes.data,
-                                 dst.ctypes.data, len(src)] for source, src, dst in self.parts],
-                               dtype=np.uint64).reshape(len(self.parts), 5)
-        self._args = (self._table.ctypes.data, len(self.parts), row.ctypes.data)
+        self._table = (struct("Gather") * max(len(self.parts), 1))()
+        for entry, (source, src, dst) in zip(self._table, self.parts):
+            entry.kind, entry.source = (0 if source.dtype == np.float64 else 1), source.ctypes.data
+            entry.source_index, entry.row_index, entry.n = src.ctypes.data, dst.ctypes.data, len(src)
+        self.address = addressof(self._table) if self.parts else 0
         # the fastest callable that fills the row: the compiled function with its arguments bound
-        self.fast = partial(self._native.gather, *self._args) if self._native is not None else self.__call__
+        self.fast = partial(module().gather, self.address, len(self.parts), row.ctypes.data)
 
     def __call__(self) -> None:
         """Fills the row's cells."""
-        native = self._native
-        if native is not None:
-            native.gather(*self._args)
-            return
-        row = self.row
-        for source, src, dst in self.parts:
-            row[dst] = source[src]
+        self.fast()

@@ -27,6 +27,7 @@ takes it, as every ctypes callback does).
 #include <string.h>
 #include <time.h> /* clock_gettime: Python.h defines _POSIX_C_SOURCE */
 
+#include "cstruct_py.h"
 #include "fmicalls.h"
 
 enum { END, FELL, BLOCK, PROGRESS, FAILED, DISCARD };
@@ -35,119 +36,177 @@ enum { LIST_READ = -1, LIST_REREAD = -2, LIST_SET = -3, LIST_STEP = -4 };
 enum { T_PLANT_IO, T_SENSORS, T_CONTROLLER_STEPS, T_CONTROLLER_IO, T_RECORDING, T_DO_STEP, N_TIMES };
 enum { SAMPLE_HOLD = 1, QUANTIZE, NOISE, AFFINE, SATURATE, DELAY, FILTER };
 
+/* The structs csloop.py fills (cstruct.h: each declared once, its ctypes side built from describe()). */
+
 /* A value in a float64 or an int32 buffer. */
-typedef struct {
-    const void *buffer;
-    long is_int;
-    long index;
-} Cell;
+#define CELL_FIELDS(F, A) \
+    F(const void *, buffer, 'p') \
+    F(long, is_int, 'l') \
+    F(long, index, 'l')
+CSTRUCT_DECLARE(Cell, CELL_FIELDS)
 
-typedef struct {
-    long kind;
-    double a, b;       /* quantize: lsb; noise: mean, std; affine: gain, offset; saturate: low, high */
-    long every, count; /* sample_hold: period in samples, samples so far */
-    double held;       /* sample_hold */
-    double *data;      /* delay: its ring of samples; noise: the drawn normal samples, one per call */
-    long size, pos;    /* delay: ring size and position; noise: the next sample */
-    long filled;       /* delay: the ring holds samples; filter: its state is set */
-    /* filter: b and a of size + 1 coefficients (a[0] = 1), its state in data (size values), set at the first
-       sample to x * initial (steady) or to zero */
-    const double *b_coef, *a_coef, *initial;
-    long steady;
-} Stage;
+/* a: quantize lsb; noise mean; affine gain; saturate low. b: noise std; affine offset; saturate high.
+   sample_hold: every (its period in samples), count (samples so far), held. delay: data (its ring of samples),
+   size, pos (ring size and position), filled. noise: data (the drawn normal samples, one per call), pos (the
+   next one). filter: b_coef and a_coef of size + 1 coefficients (a[0] = 1), its state in data (size values),
+   set at the first sample (filled) to x * initial (steady) or to zero. */
+#define STAGE_FIELDS(F, A) \
+    F(long, kind, 'l') \
+    F(double, a, 'd') \
+    F(double, b, 'd') \
+    F(long, every, 'l') \
+    F(long, count, 'l') \
+    F(double, held, 'd') \
+    F(double *, data, 'p') \
+    F(long, size, 'l') \
+    F(long, pos, 'l') \
+    F(long, filled, 'l') \
+    F(const double *, b_coef, 'p') \
+    F(const double *, a_coef, 'p') \
+    F(const double *, initial, 'p') \
+    F(long, steady, 'l')
+CSTRUCT_DECLARE(Stage, STAGE_FIELDS)
 
-typedef struct {
-    Cell source;
-    Stage *stages;
-    long n_stages;
-    double value; /* the last sample */
-} Chain;
+/* value: the last sample */
+#define CHAIN_FIELDS(F, A) \
+    F(Cell, source, 'S') \
+    F(Stage *, stages, 'p') \
+    F(long, n_stages, 'l') \
+    F(double, value, 'd')
+CSTRUCT_DECLARE(Chain, CHAIN_FIELDS)
 
 /* A controller input: a chain's value (chain >= 0) or a buffer cell; Real: gain * value + offset. */
-typedef struct {
-    long chain;
-    Cell source;
-    long real;
-    double gain, offset;
-} Source;
+#define SOURCE_FIELDS(F, A) \
+    F(long, chain, 'l') \
+    F(Cell, source, 'S') \
+    F(long, real, 'l') \
+    F(double, gain, 'd') \
+    F(double, offset, 'd')
+CSTRUCT_DECLARE(Source, SOURCE_FIELDS)
 
-typedef struct {
-    long ratio;
-    double *cells; /* the writer's buffer, one cell per source */
-    Source *sources;
-    long n_sources;
-    double *step; /* t, h of the doStep */
-    const Call *calls;
-    long n_calls;
-    /* actuation delay (delay > 0): a ring of delay + 1 snapshots of the outputs (Real, Integer, Boolean, as
-       doubles) of n_real + n_int + n_bool values; the plant sees applied */
-    long delay, steps;
-    const double *real;
-    const int *integer, *boolean;
-    long n_real, n_int, n_bool;
-    double *ring;
-    const double *applied;
-} Controller;
+/* cells: the writer's buffer, one cell per source; step: t, h of the doStep. Actuation delay (delay > 0): a
+   ring of delay + 1 snapshots of the outputs (Real, Integer, Boolean, as doubles) of n_real + n_int + n_bool
+   values; the plant sees applied. */
+#define CONTROLLER_FIELDS(F, A) \
+    F(long, ratio, 'l') \
+    F(double *, cells, 'p') \
+    F(Source *, sources, 'p') \
+    F(long, n_sources, 'l') \
+    F(double *, step, 'p') \
+    F(const Call *, calls, 'p') \
+    F(long, n_calls, 'l') \
+    F(long, delay, 'l') \
+    F(long, steps, 'l') \
+    F(const double *, real, 'p') \
+    F(const int *, integer, 'p') \
+    F(const int *, boolean, 'p') \
+    F(long, n_real, 'l') \
+    F(long, n_int, 'l') \
+    F(long, n_bool, 'l') \
+    F(double *, ring, 'p') \
+    F(const double *, applied, 'p')
+CSTRUCT_DECLARE(Controller, CONTROLLER_FIELDS)
 
 /* A plant input: an intent schedule (schedule >= 0) or a controller output (controller's buffer cell, or
-   position in its applied snapshot when delayed); set as type 0 Real, 1 Integer, 2 Boolean. */
-typedef struct {
-    long schedule;
-    long controller;
-    Cell source;
-    long position;
-    long real;
-    double gain, offset;
-    long type;
-    unsigned int vr;
-    double held;
-    long cell; /* its column in the row, or -1 */
-} Input;
+   position in its applied snapshot when delayed); set as type 0 Real, 1 Integer, 2 Boolean; cell: its column
+   in the row, or -1. */
+#define INPUT_FIELDS(F, A) \
+    F(long, schedule, 'l') \
+    F(long, controller, 'l') \
+    F(Cell, source, 'S') \
+    F(long, position, 'l') \
+    F(long, real, 'l') \
+    F(double, gain, 'd') \
+    F(double, offset, 'd') \
+    F(long, type, 'l') \
+    F(unsigned int, vr, 'u') \
+    F(double, held, 'd') \
+    F(long, cell, 'l')
+CSTRUCT_DECLARE(Input, INPUT_FIELDS)
 
 /* An intent schedule (orchestrator.intent.Schedule): events start, end, value; before[i] the value before
    event i; final after the last; eps its time tolerance (intent.EPS). */
-typedef struct {
-    const double *start, *end, *value, *before;
-    long n;
-    double final;
-    long cursor;
-    double since;
-    double eps;
-} Schedule;
+#define SCHEDULE_FIELDS(F, A) \
+    F(const double *, start, 'p') \
+    F(const double *, end, 'p') \
+    F(const double *, value, 'p') \
+    F(const double *, before, 'p') \
+    F(long, n, 'l') \
+    F(double, final, 'd') \
+    F(long, cursor, 'l') \
+    F(double, since, 'd') \
+    F(double, eps, 'd')
+CSTRUCT_DECLARE(Schedule, SCHEDULE_FIELDS)
 
-typedef struct {
-    double t0, h;
-    long n_steps;
-    long progress; /* return every 20 steps */
-    long fell;     /* the fall was reported */
-    const Call *reads;
-    long n_reads;
-    const int *fall_flag; /* NULL: no fallen output */
-    Chain *chains;
-    long n_chains;
-    Controller *controllers;
-    long n_controllers;
-    Schedule *schedules;
-    long n_schedules;
-    Input *inputs;
-    long n_inputs;
-    long changes; /* times the plant's inputs changed */
-    void *set_function[3];
-    void *component;
-    unsigned int *set_refs; /* n_inputs each */
-    double *set_real;
-    int *set_int;
-    double *row;
-    long width;
-    const Gather *gathers;
-    long n_gathers;
-    const long *sensed_cell; /* n_chains: a chain's column, or -1 */
-    const Call *step_call;   /* the plant's doStep, t and h from its double[2] */
-    double *step;
-    long timing;             /* add up seconds[] (the clock readings cost a little per step) */
-    double seconds[N_TIMES];
-    double lap;
-} Program;
+/* progress: return every 20 steps; fell: the fall was reported; fall_flag: NULL without a fallen output;
+   changes: times the plant's inputs changed; set_refs, set_real, set_int: n_inputs each; sensed_cell: per
+   chain its column, or -1; step_call: the plant's doStep, t and h from step (double[2]); timing: add up
+   seconds[] (the clock readings cost a little per step). */
+#define PROGRAM_FIELDS(F, A) \
+    F(double, t0, 'd') \
+    F(double, h, 'd') \
+    F(long, n_steps, 'l') \
+    F(long, progress, 'l') \
+    F(long, fell, 'l') \
+    F(const Call *, reads, 'p') \
+    F(long, n_reads, 'l') \
+    F(const int *, fall_flag, 'p') \
+    F(Chain *, chains, 'p') \
+    F(long, n_chains, 'l') \
+    F(Controller *, controllers, 'p') \
+    F(long, n_controllers, 'l') \
+    F(Schedule *, schedules, 'p') \
+    F(long, n_schedules, 'l') \
+    F(Input *, inputs, 'p') \
+    F(long, n_inputs, 'l') \
+    F(long, changes, 'l') \
+    A(void *, set_function, 'p', 3) \
+    F(void *, component, 'p') \
+    F(unsigned int *, set_refs, 'p') \
+    F(double *, set_real, 'p') \
+    F(int *, set_int, 'p') \
+    F(double *, row, 'p') \
+    F(long, width, 'l') \
+    F(const Gather *, gathers, 'p') \
+    F(long, n_gathers, 'l') \
+    F(const long *, sensed_cell, 'p') \
+    F(const Call *, step_call, 'p') \
+    F(double *, step, 'p') \
+    F(long, timing, 'l') \
+    A(double, seconds, 'd', N_TIMES) \
+    F(double, lap, 'd')
+CSTRUCT_DECLARE(Program, PROGRAM_FIELDS)
+
+#define CSTRUCT_OF Cell
+static const FieldInfo cell_fields[] = {CSTRUCT_FIELDS_INFO(CELL_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Stage
+static const FieldInfo stage_fields[] = {CSTRUCT_FIELDS_INFO(STAGE_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Chain
+static const FieldInfo chain_fields[] = {CSTRUCT_FIELDS_INFO(CHAIN_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Source
+static const FieldInfo source_fields[] = {CSTRUCT_FIELDS_INFO(SOURCE_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Controller
+static const FieldInfo controller_fields[] = {CSTRUCT_FIELDS_INFO(CONTROLLER_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Input
+static const FieldInfo input_fields[] = {CSTRUCT_FIELDS_INFO(INPUT_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Schedule
+static const FieldInfo schedule_fields[] = {CSTRUCT_FIELDS_INFO(SCHEDULE_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Program
+static const FieldInfo program_fields[] = {CSTRUCT_FIELDS_INFO(PROGRAM_FIELDS)};
+#undef CSTRUCT_OF
+
+static const StructInfo structs[] = {
+    CSTRUCT_INFO(Cell, cell_fields), CSTRUCT_INFO(Stage, stage_fields), CSTRUCT_INFO(Chain, chain_fields),
+    CSTRUCT_INFO(Source, source_fields), CSTRUCT_INFO(Controller, controller_fields),
+    CSTRUCT_INFO(Input, input_fields), CSTRUCT_INFO(Schedule, schedule_fields),
+    CSTRUCT_INFO(Program, program_fields)};
 
 /* time.perf_counter's clock, in seconds */
 static double monotonic(void) {
@@ -408,16 +467,23 @@ static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     capacity = PyLong_AsLong(args[5]);
     deadline = PyFloat_AsDouble(args[6]);
     if (PyErr_Occurred()) return NULL;
-    /* without the GIL: the recorder's thread feeds its helper process meanwhile (an FMU's logger callback
-       takes the GIL itself, as every ctypes callback does) */
+    /* without the GIL: the recorder's thread writes meanwhile (an FMU's logger callback takes the GIL itself,
+       as every ctypes callback does) */
     Py_BEGIN_ALLOW_THREADS
     o = run_loop(p, k, phase, block, rows, capacity, deadline);
     Py_END_ALLOW_THREADS
     return Py_BuildValue("(llllll)", o.code, o.k, o.phase, o.rows, o.list, o.failed);
 }
 
+static PyObject *py_describe(PyObject *self, PyObject *unused) {
+    (void)self;
+    (void)unused;
+    return structs_text(structs, sizeof(structs) / sizeof(structs[0]));
+}
+
 static PyMethodDef methods[] = {
     {"run", (PyCFunction)(void (*)(void))py_run, METH_FASTCALL, "the Co-Simulation loop from step k"},
+    {"describe", py_describe, METH_NOARGS, "the description of the structs of the program"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "csloop", NULL, -1, methods, NULL, NULL, NULL, NULL};

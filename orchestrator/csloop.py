@@ -20,13 +20,13 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from contextlib import contextmanager
-from ctypes import Structure, addressof, c_double, c_long, c_uint, c_void_p
+from ctypes import addressof
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrator import batch, cbuild, intent
+from orchestrator import batch, cbuild, cstructs, intent
 from orchestrator.fmi import _GET_SET, kind_of
 from orchestrator.sensors import Affine, Delay, Filter, Noise, Quantize, Saturate, SampleHold
 
@@ -41,51 +41,11 @@ STAGE_KINDS = {SampleHold: 1, Quantize: 2, Noise: 3, Affine: 4, Saturate: 5, Del
 TIMES = ("plant_io", "sensor_stage", "controller_steps", "controller_io", "recording", "plant_cs_doStep")
 
 
-class Cell(Structure):
-    _fields_ = [("buffer", c_void_p), ("is_int", c_long), ("index", c_long)]
-
-
-class Stage(Structure):
-    _fields_ = [("kind", c_long), ("a", c_double), ("b", c_double), ("every", c_long), ("count", c_long),
-                ("held", c_double), ("data", c_void_p), ("size", c_long), ("pos", c_long), ("filled", c_long),
-                ("b_coef", c_void_p), ("a_coef", c_void_p), ("initial", c_void_p), ("steady", c_long)]
-
-
-class Chain(Structure):
-    _fields_ = [("source", Cell), ("stages", c_void_p), ("n_stages", c_long), ("value", c_double)]
-
-
-class Source(Structure):
-    _fields_ = [("chain", c_long), ("source", Cell), ("real", c_long), ("gain", c_double), ("offset", c_double)]
-
-
-class Controller(Structure):
-    _fields_ = [("ratio", c_long), ("cells", c_void_p), ("sources", c_void_p), ("n_sources", c_long),
-                ("step", c_void_p), ("calls", c_void_p), ("n_calls", c_long), ("delay", c_long), ("steps", c_long),
-                ("real", c_void_p), ("integer", c_void_p), ("boolean", c_void_p), ("n_real", c_long),
-                ("n_int", c_long), ("n_bool", c_long), ("ring", c_void_p), ("applied", c_void_p)]
-
-
-class Input(Structure):
-    _fields_ = [("schedule", c_long), ("controller", c_long), ("source", Cell), ("position", c_long),
-                ("real", c_long), ("gain", c_double), ("offset", c_double), ("type", c_long), ("vr", c_uint),
-                ("held", c_double), ("cell", c_long)]
-
-
-class Schedule(Structure):
-    _fields_ = [("start", c_void_p), ("end", c_void_p), ("value", c_void_p), ("before", c_void_p), ("n", c_long),
-                ("final", c_double), ("cursor", c_long), ("since", c_double), ("eps", c_double)]
-
-
-class Program(Structure):
-    _fields_ = [("t0", c_double), ("h", c_double), ("n_steps", c_long), ("progress", c_long), ("fell", c_long),
-                ("reads", c_void_p), ("n_reads", c_long), ("fall_flag", c_void_p), ("chains", c_void_p),
-                ("n_chains", c_long), ("controllers", c_void_p), ("n_controllers", c_long), ("schedules", c_void_p),
-                ("n_schedules", c_long), ("inputs", c_void_p), ("n_inputs", c_long), ("changes", c_long),
-                ("set_function", c_void_p * 3), ("component", c_void_p), ("set_refs", c_void_p),
-                ("set_real", c_void_p), ("set_int", c_void_p), ("row", c_void_p), ("width", c_long),
-                ("gathers", c_void_p), ("n_gathers", c_long), ("sensed_cell", c_void_p), ("step_call", c_void_p),
-                ("step", c_void_p), ("timing", c_long), ("seconds", c_double * 6), ("lap", c_double)]
+# the structs of csloop.c, as it describes them (each declared once there: cstruct.h)
+_module = cbuild.load("csloop")
+_structs = cstructs.structures(_module.describe())
+Cell, Stage, Chain, Source, Controller, Input, Schedule, Program = (
+    _structs[name] for name in ("Cell", "Stage", "Chain", "Source", "Controller", "Input", "Schedule", "Program"))
 
 
 class Unsupported(Exception):
@@ -156,7 +116,7 @@ class CsLoop:
     # ---- the program ------------------------------------------------------------------------------------
     def _table(self, calls: batch.CallList) -> int:
         self._keep.append(calls)
-        return int(calls._table.ctypes.data) if calls.calls else 0
+        return calls.address
 
     def _array(self, values: list[float], dtype: Any = np.float64) -> int:
         array = np.ascontiguousarray(values, dtype=dtype)
@@ -293,7 +253,7 @@ class CsLoop:
         p.row, p.width = rows.row.ctypes.data, len(rows.row)
         gather = rows.gather
         self._keep.append(gather)
-        p.gathers, p.n_gathers = (int(gather._table.ctypes.data), len(gather.parts)) if gather.parts else (0, 0)
+        p.gathers, p.n_gathers = gather.address, len(gather.parts)
 
     @property
     def timing(self) -> bool:
@@ -370,11 +330,8 @@ _timed: list[CsLoop] | None = None  # while ``timed`` is active: the loops built
 
 def build(master: Master) -> CsLoop | None:
     """The C loop for this run, or None (the Python loop runs)."""
-    module = cbuild.load("csloop")
-    if module is None:
-        return None
     try:
-        loop = CsLoop(master, module)
+        loop = CsLoop(master, _module)
     except Unsupported:
         return None
     if _timed is not None:

@@ -18,15 +18,13 @@ change and every event, thousands of times in a walking trial:
   other equation, so it is solved from its own row after an LU of the others. The same solution as an LU of
   the whole matrix, at a fraction of the cost.
 
-Both run in C with ``orchestrator.native``, else in Python on the same SUNDIALS kernels: the same numbers.
-The reference path (``orchestrator.plant``, FMPy's ``CVodeSolver``) uses the same ``NewtonSystem``, so the fast
-and the reference paths still give the same results.
+Both run in C (``orchestrator.native``), on SUNDIALS' own LU kernels. FMPy's ``CVodeSolver`` (the path of
+FMPy's wrappers, ``orchestrator.plant``) uses the same ``NewtonSystem``, so both paths give the same results.
 """
 
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Callable
 from ctypes import CFUNCTYPE, POINTER, Structure, byref, c_double, c_int, c_long, c_longlong, c_void_p, cast
 from typing import Any
 
@@ -36,22 +34,14 @@ from fmpy.fmi1 import FMICallException
 from orchestrator import native
 from orchestrator.fmi import FMI2_WARNING, ModelCalls
 
-_RHS = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p)  # t, N_Vector y, N_Vector ydot, user data
-_ROOT = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p)  # t, N_Vector y, realtype *gout, user data
-
 # CVODE steps over which a kept Jacobian may serve restarts (CVODE itself refreshes it every 51 steps of one run,
 # but a run between two restarts is mostly shorter than that)
 MAX_JACOBIAN_AGE = 200
-SRUR = 1.4901161193847656e-08  # sqrt(DBL_EPSILON): the difference quotient's relative increment
 
 
 def _function(library: Any, name: str, restype: Any, *argtypes: Any) -> Any:
     """A SUNDIALS function with its own types (FMPy's declarations of the same symbols stay untouched)."""
     return CFUNCTYPE(restype, *argtypes)(native.address(getattr(library, name)))
-
-
-def _view(address: int, n: int) -> np.ndarray:
-    return np.ctypeslib.as_array((c_double * n).from_address(address))
 
 
 _LS_OPS = ("gettype", "getid", "setatimes", "setpreconditioner", "setscalingvectors", "setoptions", "setzeroguess",
@@ -68,14 +58,6 @@ class _LinearSolver(Structure):
     _fields_ = [("content", c_void_p), ("ops", POINTER(_LinearSolverOps)), ("sunctx", c_void_p)]
 
 
-# t, N_Vector y, N_Vector fy, SUNMatrix A, jok, *jcur, gamma, user data, three N_Vector work vectors
-_LINSYS = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p, c_int, POINTER(c_int), c_double, c_void_p,
-                    c_void_p, c_void_p, c_void_p)
-_LS_TYPE = CFUNCTYPE(c_int, c_void_p)
-_LS_SETUP = CFUNCTYPE(c_int, c_void_p, c_void_p)
-_LS_SOLVE = CFUNCTYPE(c_int, c_void_p, c_void_p, c_void_p, c_void_p, c_double)
-_LS_FLAG = CFUNCTYPE(c_longlong, c_void_p)
-_LUFACT_FAIL = 808  # SUNLS_LUFACT_FAIL: a singular Newton matrix, recoverable (CVODE tries a smaller step)
 _layout: bool | None = None
 
 
@@ -95,48 +77,28 @@ def _ops_layout_ok(x: Any, matrix: Any, sunctx: Any) -> bool:
     return _layout
 
 
-class _Pattern:
-    """Which states are in the LU and which are solved from their own rows, with the index arrays and the
-    workspace views the Python fallback needs for it (rebuilt only when the split changes)."""
-
-    def __init__(self, key: bytes, alone: np.ndarray, system: NewtonSystem) -> None:
-        self.key = key
-        self.rest, self.diag = np.flatnonzero(~alone), np.flatnonzero(alone)
-        nr, nd = self.nr, self.nd = len(self.rest), len(self.diag)
-        self.rest_rest, self.rest_diag = np.ix_(self.rest, self.rest), np.ix_(self.rest, self.diag)
-        self.index = np.arange(nr)
-        self.packed = system.packed[:nr * nr].reshape(nr, nr)
-        self.below = system.below[:nr * nd].reshape(nr, nd)
-        self.work, self.product, self.diag_values = system.work[:nr], system.product[:nd], system.diag_values[:nd]
-        system.rest[:nr], system.diag[:nd] = self.rest, self.diag
-        system.columns[:nr] = system.packed.ctypes.data + 8 * nr * np.arange(nr, dtype=np.uint64)
-        system.below_columns[:nr] = system.below.ctypes.data + 8 * nd * np.arange(nr, dtype=np.uint64)
-
-
 class NewtonSystem:
     """The Newton iteration's matrix and linear solver for one CVODE instance (see the module docstring).
 
     Gives CVODE its own Newton solver (CVODE's default one, created here for a handle on its failure count), a
     linear-system function (``CVodeSetLinSysFn``: the kept or a fresh Jacobian into I - gamma J) and the linear
-    solver (a SUNLinearSolver of ours, or SUNDIALS' dense one should its structure not be as expected). In C
-    with ``lib`` (``context`` is then CVODE's user data), else in Python with ``evaluate(t, y, ydot)`` (N_Vector
-    addresses; the right-hand-side callback CVODE calls) as the right-hand side: ``keep_serves``,
-    ``_difference_quotient``, ``_form``, ``_setup`` and ``_solve`` do what their namesakes in ``native.SOURCE``
-    do, operation for operation. Call ``before_reinit`` just before each ``CVodeReInit``.
+    solver (a SUNLinearSolver of ours, or SUNDIALS' dense one should its structure not be as expected), all in
+    C (``orchestrator.native``); ``context`` is CVODE's user data, its FMI functions the right-hand side of the
+    difference quotient. Call ``before_reinit`` just before each ``CVodeReInit``.
     """
 
     def __init__(self, cvode_mem: int, sunctx: Any, x: Any, matrix: Any, nx: int, nominal: np.ndarray,
-                 lib: ctypes.CDLL | None = None, context: native.Context | None = None,
-                 evaluate: Callable[[float, int, int], int] | None = None) -> None:
+                 context: Any) -> None:
         """``nominal``: the states' nominal values (the increments' scale), kept up to date by the caller."""
         from fmpy.sundials import SUNLinSol_Dense
         from fmpy.sundials.libraries import (sundials_core, sundials_cvode, sundials_nvecserial,
                                              sundials_sunmatrixdense)
 
         n = nx
+        lib = native.library()
         self.cvode_mem = cvode_mem
         self.nx = n
-        self.context = context if context is not None else native.Context()
+        self.context = context
         self.linear = native.Reduced()
         self.nominal = nominal
         self.kept = np.zeros((n, n))  # kept[col] is column col (column-major, like the dense matrix)
@@ -166,7 +128,7 @@ class NewtonSystem:
             raise RuntimeError("a CVODE set-up call failed")
         _ok(set_nls(cvode_mem, self.nls))
 
-        # the linear solver's workspace (Reduced in native.SOURCE)
+        # the linear solver's workspace (Reduced in cvode_callbacks.c)
         self.rest = np.zeros(n, dtype=np.int64)
         self.diag = np.zeros(n, dtype=np.int64)
         self.pivots = np.zeros(n, dtype=np.int64)
@@ -183,11 +145,6 @@ class NewtonSystem:
         for name in ("rest", "diag", "pivots", "packed", "below", "diag_values", "work", "product", "columns",
                      "below_columns"):
             setattr(r, name, getattr(self, name).ctypes.data)
-        self._callbacks: tuple[Any, ...] = ()
-        self._views: dict[int, np.ndarray] = {}
-        self._pattern: _Pattern | None = None
-        self._address = {name: getattr(self, name).ctypes.data for name in (
-            "packed", "below", "pivots", "work", "product", "columns", "below_columns")}
         matrix_address = cast(matrix, c_void_p).value
         if _ops_layout_ok(x, matrix, sunctx):
             self.solver = _function(sundials_core, "SUNLinSolNewEmpty", c_void_p, c_void_p)(ctx)
@@ -196,14 +153,8 @@ class NewtonSystem:
             solver = cast(self.solver, POINTER(_LinearSolver)).contents
             solver.content = ctypes.addressof(r)
             ops = solver.ops.contents
-            if lib is not None:
-                ops.gettype, ops.setup, ops.solve, ops.lastflag = (native.address(getattr(lib, name)) for name in (
-                    "orchestrator_ls_type", "orchestrator_ls_setup", "orchestrator_ls_solve",
-                    "orchestrator_ls_last_flag"))
-            else:
-                self._callbacks = (_LS_TYPE(lambda solver: 0), _LS_SETUP(self._setup), _LS_SOLVE(self._solve),
-                                   _LS_FLAG(lambda solver: self.linear.last_flag))
-                ops.gettype, ops.setup, ops.solve, ops.lastflag = (native.address(f) for f in self._callbacks)
+            ops.gettype, ops.setup, ops.solve, ops.lastflag = (native.address(getattr(lib, name)) for name in (
+                "orchestrator_ls_type", "orchestrator_ls_setup", "orchestrator_ls_solve", "orchestrator_ls_last_flag"))
             self._own_solver = True
         else:
             self.solver = cast(SUNLinSol_Dense(x, matrix, sunctx), c_void_p).value
@@ -222,114 +173,11 @@ class NewtonSystem:
         c.coupled = self.coupled.ctypes.data
         c.max_age = MAX_JACOBIAN_AGE
         c.linear = ctypes.addressof(r)
-        if lib is not None:
-            _ok(set_linsys(cvode_mem, native.address(lib.orchestrator_linsys)))
-        else:
-            assert evaluate is not None
-            self._evaluate = evaluate
-            self._linsys_callback = _LINSYS(self._linsys)
-            _ok(set_linsys(cvode_mem, native.address(self._linsys_callback)))
+        _ok(set_linsys(cvode_mem, native.address(lib.orchestrator_linsys)))
 
     def _get(self, function: Any, handle: int) -> int:
         function(handle, byref(self._count))
         return self._count.value
-
-    # ---- the Python fallback (native.SOURCE's functions, step for step) -----------------------------------
-    def keep_serves(self) -> bool:
-        c = self.context
-        return bool(c.have_kept) and self._get(self._num_steps, self.cvode_mem) == 0 \
-            and self._get(self._num_nls_fails, self.cvode_mem) == 0 and self._get(self._solve_fails, self.nls) == 0 \
-            and c.steps_base - c.kept_at < c.max_age
-
-    def _linsys(self, t: float, y: int, fy: int, matrix: int, jok: int, jcur: Any, gamma: float, user_data: int,
-                tmp1: int, tmp2: int, tmp3: int) -> int:
-        c = self.context
-        jcur[0] = 0
-        if not jok or not c.have_kept:
-            c.jac_calls += 1
-            if not self.keep_serves():
-                status = self._difference_quotient(t, y, fy, tmp1)
-                if status != 0:
-                    return status
-                jcur[0] = 1
-        self._form(matrix, gamma)
-        return 0
-
-    def _difference_quotient(self, t: float, y: int, fy: int, tmp: int) -> int:
-        c, n, jac = self.context, self.nx, self.kept
-        yv, f0, f1 = self._vector(y), self._vector(fy), self._vector(tmp)
-        for col in range(n):
-            keep = float(yv[col])
-            size, nominal = abs(keep), float(self.nominal[col])
-            inc = SRUR * (nominal if size < nominal else size)
-            yv[col] = keep + inc
-            inc = float(yv[col]) - keep  # the increment actually applied
-            status = self._evaluate(t, y, tmp)
-            yv[col] = keep
-            if status != 0:
-                return status
-            np.subtract(f1, f0, out=jac[col])
-            jac[col] /= inc
-        off = jac != 0.0
-        np.fill_diagonal(off, False)
-        self.coupled[:] = off.any(axis=1)
-        c.have_kept = 1
-        c.kept_at = c.steps_base + self._get(self._num_steps, self.cvode_mem)
-        c.jac_computed += 1
-        return 0
-
-    def _form(self, matrix: int, gamma: float) -> None:
-        r, n, jac = self.linear, self.nx, self.kept
-        g = -gamma
-        if r.full:
-            a = _view(self._matrix_data(matrix), n * n).reshape(n, n)
-            np.multiply(jac, g, out=a)
-            a[np.arange(n), np.arange(n)] += 1.0
-            return
-        diagonal = g * jac.diagonal() + 1.0
-        alone = (self.coupled == 0) & (diagonal != 0.0)
-        key = alone.tobytes()
-        if self._pattern is None or self._pattern.key != key:  # which states are in the LU changed
-            self._pattern = _Pattern(key, alone, self)
-        p = self._pattern
-        r.nr, r.nd = p.nr, p.nd
-        np.multiply(jac[p.rest_rest], g, out=p.packed)  # packed[m] is column rest[m] on the rows rest
-        p.packed[p.index, p.index] += 1.0
-        np.multiply(jac[p.rest_diag], g, out=p.below)
-        p.diag_values[:] = diagonal[p.diag]
-
-    def _setup(self, solver: int, matrix: int) -> int:
-        r = self.linear
-        r.last_flag = self._getrf(self._address["columns"], r.nr, r.nr, self._address["pivots"]) if r.nr > 0 else 0
-        r.setups += 1
-        r.rest_sum += r.nr
-        return _LUFACT_FAIL if r.last_flag > 0 else 0
-
-    def _vector(self, nvector: int) -> np.ndarray:
-        """The data of an N_Vector as an array; CVODE passes the same few, so the views are kept (by the data's
-        address: a view stays right for whatever vector of this length lives there)."""
-        address = self._data(nvector)
-        view = self._views.get(address)
-        if view is None:
-            view = self._views[address] = _view(address, self.nx)
-        return view
-
-    def _solve(self, solver: int, matrix: int, x: int, b: int, tol: float) -> int:
-        p, address = self._pattern, self._address
-        assert p is not None
-        xv, bv = self._vector(x), self._vector(b)
-        p.work[:] = bv[p.rest]
-        if p.nr > 0:
-            self._getrs(address["columns"], p.nr, address["pivots"], address["work"])
-        if p.nd > 0:
-            product: Any = 0.0
-            if p.nr > 0:
-                self._matvec(address["below_columns"], address["work"], address["product"], p.nd, p.nr)
-                product = p.product
-            xv[p.diag] = (bv[p.diag] - product) / p.diag_values
-        xv[p.rest] = p.work
-        self.linear.solves += 1
-        return 0
 
     # ---- restarts and the end -----------------------------------------------------------------------------
     def before_reinit(self) -> None:
@@ -347,11 +195,24 @@ class NewtonSystem:
             self.solver = None
 
 
+def context(instance: Any, nx: int, nz: int, discrete: bool) -> Any:
+    """The C callbacks' context (``native.Context``) for an FMU instance: its FMI functions, called directly."""
+    from fmpy.sundials.libraries import sundials_nvecserial
+
+    functions = instance._functions
+    return native.Context(
+        component=instance.component, set_time=native.address(functions["fmi2SetTime"]),
+        set_x=native.address(functions["fmi2SetContinuousStates"]),
+        get_dx=native.address(functions["fmi2GetDerivatives"]),
+        get_z=native.address(functions["fmi2GetEventIndicators"]),
+        data=native.address(sundials_nvecserial.N_VGetArrayPointer_Serial), nx=nx, nz=nz, discrete=int(discrete))
+
+
 class DirectCvode:
     """``advance(t_next) -> (root found, roots, t reached)`` with a stop time at t_next; ``reset(t)``."""
 
     def __init__(self, nx: int, nz: int, calls: ModelCalls, start: float, max_step: float, rtol: float,
-                 max_num_steps: int = 100000, native_callbacks: bool = True) -> None:
+                 max_num_steps: int = 100000) -> None:
         from fmpy.sundials import (CV_BDF, CVodeCreate, CVodeInit, CVodeRootInit, CVodeSetMaxNumSteps, CVodeSetMaxStep, CVodeSetNoInactiveRootWarn,
                                    CVodeSVtolerances, CVRhsFn, CVRootFn, N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL,
                                    SUNContext, SUNContext_Create, SUNContext_PushErrHandler, SUNDenseMatrix,
@@ -392,33 +253,19 @@ class DirectCvode:
             self._get_nominals()
         np.multiply(self.nominal, self.reltol, out=self.npabstol)
         self.cvode_mem = CVodeCreate(CV_BDF, self.sunctx)
-        lib = native.library() if native_callbacks else None
-        self.context: native.Context | None = None
-        if lib is not None:  # C callbacks (orchestrator.native), their context passed as CVODE's user data
-            functions = calls.instance._functions
-            self.context = native.Context(
-                component=self.component, set_time=native.address(functions["fmi2SetTime"]),
-                set_x=native.address(functions["fmi2SetContinuousStates"]),
-                get_dx=native.address(functions["fmi2GetDerivatives"]),
-                get_z=native.address(functions["fmi2GetEventIndicators"]),
-                data=native.address(sundials_nvecserial.N_VGetArrayPointer_Serial), nx=self.nx, nz=self.nz,
-                discrete=int(self.discrete))
-            set_user_data = CFUNCTYPE(c_int, c_void_p, c_void_p)(native.address(sundials_cvode.CVodeSetUserData))
-            _ok(set_user_data(self.cvode_mem, ctypes.addressof(self.context)))
-            self._rhs_typed = cast(native.address(lib.orchestrator_rhs), CVRhsFn)
-            self._root_typed = cast(native.address(lib.orchestrator_root), CVRootFn)
-        else:
-            self._rhs = _RHS(self._f)
-            self._root = _ROOT(self._g)
-            self._rhs_typed = cast(self._rhs, CVRhsFn)
-            self._root_typed = cast(self._root, CVRootFn)
+        lib = native.library()
+        # the C callbacks (orchestrator.native), their context passed as CVODE's user data
+        self.context = context(calls.instance, self.nx, self.nz, self.discrete)
+        set_user_data = CFUNCTYPE(c_int, c_void_p, c_void_p)(native.address(sundials_cvode.CVodeSetUserData))
+        _ok(set_user_data(self.cvode_mem, ctypes.addressof(self.context)))
+        self._rhs_typed = cast(native.address(lib.orchestrator_rhs), CVRhsFn)
+        self._root_typed = cast(native.address(lib.orchestrator_root), CVRootFn)
         self._ehfun = SUNErrHandlerFn(self._error_handler)
         _ok(CVodeInit(self.cvode_mem, self._rhs_typed, start, self.x))
         _ok(CVodeSVtolerances(self.cvode_mem, rtol, self.abstol))
         _ok(CVodeRootInit(self.cvode_mem, self.nz, self._root_typed))
         self.A = SUNDenseMatrix(self.nx, self.nx, self.sunctx)
-        self.newton = NewtonSystem(self.cvode_mem, self.sunctx, self.x, self.A, self.nx, self.nominal, lib,
-                                   self.context, lambda t, y, ydot: self._f(t, y, ydot, 0))
+        self.newton = NewtonSystem(self.cvode_mem, self.sunctx, self.x, self.A, self.nx, self.nominal, self.context)
         _ok(CVodeSetMaxStep(self.cvode_mem, max_step))
         _ok(CVodeSetMaxNumSteps(self.cvode_mem, max_num_steps))
         _ok(CVodeSetNoInactiveRootWarn(self.cvode_mem))
@@ -447,45 +294,7 @@ class DirectCvode:
         if status > FMI2_WARNING:
             raise FMICallException(function="fmi2GetNominalsOfContinuousStates", status=status)
 
-    # ---- CVODE callbacks: an FMI error stops CVODE and is re-raised after it returns ------------------------
-    def _f(self, t: float, y: int, ydot: int, user_data: int) -> int:
-        calls = self.calls
-        component = self.component
-        status = calls.set_time_fn(component, t)
-        if status > FMI2_WARNING:
-            self.failure = FMICallException(function="fmi2SetTime", status=status)
-            return -1
-        if self.discrete:
-            ctypes.memset(self._data(ydot), 0, 8)
-            return 0
-        status = calls.set_x_fn(component, self._data(y), self.nx)
-        if status > FMI2_WARNING:
-            self.failure = FMICallException(function="fmi2SetContinuousStates", status=status)
-            return -1
-        status = calls.get_dx_fn(component, self._data(ydot), self.nx)
-        if status > FMI2_WARNING:
-            self.failure = FMICallException(function="fmi2GetDerivatives", status=status)
-            return -1
-        return 0
-
-    def _g(self, t: float, y: int, gout: int, user_data: int) -> int:
-        calls = self.calls
-        component = self.component
-        status = calls.set_time_fn(component, t)
-        if status > FMI2_WARNING:
-            self.failure = FMICallException(function="fmi2SetTime", status=status)
-            return -1
-        if not self.discrete:
-            status = calls.set_x_fn(component, self._data(y), self.nx)
-            if status > FMI2_WARNING:
-                self.failure = FMICallException(function="fmi2SetContinuousStates", status=status)
-                return -1
-        status = calls.get_z_fn(component, gout, self.nz)
-        if status > FMI2_WARNING:
-            self.failure = FMICallException(function="fmi2GetEventIndicators", status=status)
-            return -1
-        return 0
-
+    # ---- CVODE's errors ------------------------------------------------------------------------------------
     def _error_handler(self, line: Any, func: Any, file: Any, msg: Any, err_code: Any, err_user_data: Any,
                        sunctx: Any) -> None:
         self.error_info = (err_code, func.decode("utf-8"), file.decode("utf-8"), msg.decode("utf-8"))
@@ -496,9 +305,7 @@ class DirectCvode:
         if not self.discrete:
             self._get_x()
         self._set_stop_time(self.cvode_mem, t_next)
-        context = self.context
-        if context is not None:
-            context.failed_function = 0
+        self.context.failed_function = 0
         flag = self._cvode(self.cvode_mem, t_next, self.x_address, self._t_ret_address, self._CV_NORMAL)
         self._raise_fmi_failure()
         if self.failure is not None:
@@ -516,23 +323,20 @@ class DirectCvode:
     def _raise_fmi_failure(self) -> None:
         """An FMI call that failed in the C code (a callback, or NativePass) as FMPy's exception."""
         context = self.context
-        if context is not None and context.failed_function:
+        if context.failed_function:
             raise FMICallException(function=native.FUNCTIONS[context.failed_function], status=context.failed_status)
 
     def _cvode_error(self, flag: int, function: str) -> RuntimeError:
         info = self.error_info or (flag, function, "", "")
         return RuntimeError(f"CVODE failed (code {info[0]}) in {info[1]}: {info[3]}")
 
-    def native_pass(self, needs_completed: bool, z_now: np.ndarray, z_prev: np.ndarray) -> NativePass | None:
-        """``NativePass`` with the C callbacks, else None."""
-        if native.library() is None or self.context is None:
-            return None
+    def native_pass(self, needs_completed: bool, z_now: np.ndarray, z_prev: np.ndarray) -> NativePass:
         return NativePass(self, needs_completed, z_now, z_prev)
 
     @property
-    def callback_counts(self) -> tuple[int, int] | None:
-        """(right-hand-side, root-function) evaluations so far with the C callbacks, else None."""
-        return None if self.context is None else (self.context.rhs_calls, self.context.root_calls)
+    def callback_counts(self) -> tuple[int, int]:
+        """(right-hand-side, root-function) evaluations so far."""
+        return self.context.rhs_calls, self.context.root_calls
 
     def reset(self, time: float) -> None:
         if not self.discrete:
@@ -567,7 +371,6 @@ class NativePass:
         from fmpy.sundials.cvode import CVodeReInit
 
         lib = native.library()
-        assert lib is not None and solver.context is not None
         self.solver = solver
         functions = solver.calls.instance._functions
         self.state = native.Pass(

@@ -4,6 +4,8 @@
 #include <math.h>
 #include <stddef.h>
 #include <time.h>
+
+#include "cstruct.h"
 typedef int (*set_time_fn)(void *, double);
 typedef int (*vector_fn)(void *, double *, size_t);
 typedef double *(*data_fn)(void *);
@@ -14,48 +16,78 @@ typedef void (*getrs_fn)(double **, sunindex, sunindex *, double *);
 typedef void (*matvec_fn)(double **, double *, double *, sunindex, sunindex);
 
 /* The linear solver's content: the Newton matrix without the states that need no LU (see form). */
-typedef struct {
-    sunindex n, nr, nd;           /* states; in the LU ("rest"); solved from their own row ("diagonal") */
-    data_fn data;                 /* N_VGetArrayPointer */
-    getrf_fn getrf;               /* SUNDlsMat_denseGETRF, SUNDlsMat_denseGETRS, SUNDlsMat_denseMatvec */
-    getrs_fn getrs;
-    matvec_fn matvec;
-    sunindex *rest, *diag, *pivots;
-    double *packed, *below, *diag_values, *work, *product;
-    double **columns, **below_columns;
-    sunindex last_flag;
-    long setups, solves, rest_sum;
-    int full;                     /* 1: SUNDIALS' own dense solver is used instead, with all of A */
-} Reduced;
+/* n states; nr in the LU ("rest"); nd solved from their own row ("diagonal"). data: N_VGetArrayPointer;
+   getrf, getrs, matvec: SUNDlsMat_denseGETRF, SUNDlsMat_denseGETRS, SUNDlsMat_denseMatvec. full: 1 when
+   SUNDIALS' own dense solver is used instead, with all of A. */
+#define REDUCED_FIELDS(F, A) \
+    F(sunindex, n, 'q') \
+    F(sunindex, nr, 'q') \
+    F(sunindex, nd, 'q') \
+    F(data_fn, data, 'p') \
+    F(getrf_fn, getrf, 'p') \
+    F(getrs_fn, getrs, 'p') \
+    F(matvec_fn, matvec, 'p') \
+    F(sunindex *, rest, 'p') \
+    F(sunindex *, diag, 'p') \
+    F(sunindex *, pivots, 'p') \
+    F(double *, packed, 'p') \
+    F(double *, below, 'p') \
+    F(double *, diag_values, 'p') \
+    F(double *, work, 'p') \
+    F(double *, product, 'p') \
+    F(double **, columns, 'p') \
+    F(double **, below_columns, 'p') \
+    F(sunindex, last_flag, 'q') \
+    F(long, setups, 'l') \
+    F(long, solves, 'l') \
+    F(long, rest_sum, 'l') \
+    F(int, full, 'i')
+CSTRUCT_DECLARE(Reduced, REDUCED_FIELDS)
 
-typedef struct {
-    void *component;
-    set_time_fn set_time;
-    vector_fn set_x, get_dx, get_z;
-    data_fn data;            /* N_VGetArrayPointer */
-    size_t nx, nz;
-    int discrete;            /* no states: FMPy's dummy state with a zero derivative */
-    int failed_function;     /* 0 none, 1 SetTime, 2 SetContinuousStates, 3 GetDerivatives, 4 GetEventIndicators */
-    int failed_status;
-    long rhs_calls, root_calls;
-    int timing;              /* 1: add up the wall time of the calls (for the benchmarks) */
-    double rhs_seconds, root_seconds;
-    /* the Newton matrix: see keep_serves, difference_quotient and form */
-    void *cvode_mem, *nls;
-    count_fn num_steps;      /* CVodeGetNumSteps */
-    count_fn num_nls_fails;  /* CVodeGetNumNonlinSolvConvFails: failed solves since the last (re)start */
-    count_fn solve_fails;    /* SUNNonlinSolGetNumConvFails_Newton: failures within the current solve */
-    data_fn matrix_data;     /* SUNDenseMatrix_Data */
-    double *nominal;         /* the states' nominal values: the increments' scale */
-    double *kept;            /* the Jacobian, column-major like the dense matrix */
-    int *coupled;            /* per column of kept: something off the diagonal */
-    int have_kept;
-    long steps_base;         /* CVODE's steps before the last restart (it counts from 0 after CVodeReInit) */
-    long kept_at;            /* steps (with steps_base) when kept was computed */
-    long max_age;            /* steps over which a kept Jacobian may serve */
-    long jac_calls, jac_computed;
-    Reduced *linear;
-} Context;
+/* data: N_VGetArrayPointer. discrete: no states (FMPy's dummy state with a zero derivative).
+   failed_function: 0 none, 1 SetTime, 2 SetContinuousStates, 3 GetDerivatives, 4 GetEventIndicators.
+   timing: 1 adds up the wall time of the calls (for the benchmarks). The Newton matrix (see keep_serves,
+   difference_quotient and form): num_steps CVodeGetNumSteps; num_nls_fails CVodeGetNumNonlinSolvConvFails
+   (failed solves since the last (re)start); solve_fails SUNNonlinSolGetNumConvFails_Newton (failures within
+   the current solve); matrix_data SUNDenseMatrix_Data; nominal: the states' nominal values, the increments'
+   scale; kept: the Jacobian, column-major like the dense matrix; coupled: per column of kept, something off
+   the diagonal; steps_base: CVODE's steps before the last restart (it counts from 0 after CVodeReInit);
+   kept_at: steps (with steps_base) when kept was computed; max_age: steps over which a kept Jacobian may
+   serve. */
+#define CONTEXT_FIELDS(F, A) \
+    F(void *, component, 'p') \
+    F(set_time_fn, set_time, 'p') \
+    F(vector_fn, set_x, 'p') \
+    F(vector_fn, get_dx, 'p') \
+    F(vector_fn, get_z, 'p') \
+    F(data_fn, data, 'p') \
+    F(size_t, nx, 'z') \
+    F(size_t, nz, 'z') \
+    F(int, discrete, 'i') \
+    F(int, failed_function, 'i') \
+    F(int, failed_status, 'i') \
+    F(long, rhs_calls, 'l') \
+    F(long, root_calls, 'l') \
+    F(int, timing, 'i') \
+    F(double, rhs_seconds, 'd') \
+    F(double, root_seconds, 'd') \
+    F(void *, cvode_mem, 'p') \
+    F(void *, nls, 'p') \
+    F(count_fn, num_steps, 'p') \
+    F(count_fn, num_nls_fails, 'p') \
+    F(count_fn, solve_fails, 'p') \
+    F(data_fn, matrix_data, 'p') \
+    F(double *, nominal, 'p') \
+    F(double *, kept, 'p') \
+    F(int *, coupled, 'p') \
+    F(int, have_kept, 'i') \
+    F(long, steps_base, 'l') \
+    F(long, kept_at, 'l') \
+    F(long, max_age, 'l') \
+    F(long, jac_calls, 'l') \
+    F(long, jac_computed, 'l') \
+    F(Reduced *, linear, 'p')
+CSTRUCT_DECLARE(Context, CONTEXT_FIELDS)
 
 static double now(void) {
     struct timespec ts;
@@ -134,24 +166,49 @@ typedef int (*stop_time_fn)(void *, double);
 typedef int (*cvode_fn)(void *, double, void *, double *, int);
 typedef int (*reinit_fn)(void *, double, void *);
 
-typedef struct {
-    Context *context;
-    vector_fn get_x;
-    completed_fn completed;
-    stop_time_fn set_stop_time;
-    cvode_fn cvode;
-    void *x;                 /* CVODE's state vector */
-    double *z_now, *z_prev;
-    int needs_completed;
-    int normal, root_return; /* CV_NORMAL, CV_ROOT_RETURN */
-    vector_fn get_nominals;  /* for orchestrator_input_restart */
-    reinit_fn reinit;
-    double *abstol;
-    double rtol;
-    int flag;                /* results: CVode's flag, the time reached, what happened */
-    double time;
-    int root, enter, terminate, crossed, finished;
-} Pass;
+/* x: CVODE's state vector; normal, root_return: CV_NORMAL, CV_ROOT_RETURN; get_nominals, reinit, abstol, rtol:
+   for orchestrator_input_restart. The results: flag (CVode's), time (reached), what happened. */
+#define PASS_FIELDS(F, A) \
+    F(Context *, context, 'p') \
+    F(vector_fn, get_x, 'p') \
+    F(completed_fn, completed, 'p') \
+    F(stop_time_fn, set_stop_time, 'p') \
+    F(cvode_fn, cvode, 'p') \
+    F(void *, x, 'p') \
+    F(double *, z_now, 'p') \
+    F(double *, z_prev, 'p') \
+    F(int, needs_completed, 'i') \
+    F(int, normal, 'i') \
+    F(int, root_return, 'i') \
+    F(vector_fn, get_nominals, 'p') \
+    F(reinit_fn, reinit, 'p') \
+    F(double *, abstol, 'p') \
+    F(double, rtol, 'd') \
+    F(int, flag, 'i') \
+    F(double, time, 'd') \
+    F(int, root, 'i') \
+    F(int, enter, 'i') \
+    F(int, terminate, 'i') \
+    F(int, crossed, 'i') \
+    F(int, finished, 'i')
+CSTRUCT_DECLARE(Pass, PASS_FIELDS)
+
+#define CSTRUCT_OF Reduced
+static const FieldInfo reduced_fields[] = {CSTRUCT_FIELDS_INFO(REDUCED_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Context
+static const FieldInfo context_fields[] = {CSTRUCT_FIELDS_INFO(CONTEXT_FIELDS)};
+#undef CSTRUCT_OF
+#define CSTRUCT_OF Pass
+static const FieldInfo pass_fields[] = {CSTRUCT_FIELDS_INFO(PASS_FIELDS)};
+#undef CSTRUCT_OF
+
+/* The description of Reduced, Context and Pass (cstruct.h) into out; returns the length it needs. */
+long orchestrator_describe(char *out, long size) {
+    static const StructInfo structs[] = {CSTRUCT_INFO(Reduced, reduced_fields), CSTRUCT_INFO(Context, context_fields),
+                                         CSTRUCT_INFO(Pass, pass_fields)};
+    return describe_structs(structs, sizeof(structs) / sizeof(structs[0]), out, size);
+}
 
 int orchestrator_pass(Pass *p, double target, double end) {
     Context *c = p->context;

@@ -6,17 +6,18 @@ fmi2True) with t and h read from a double[2]. A call of zero values is not made.
 status above fmi2Warning and returns 8 * (that call's index) + its status; -1 when all passed.
 
 gather(list, count, row) copies values from the master's buffers (float64 or int32) into cells of a row.
-copy(target, source, bytes) is memcpy.
+copy(target, source, bytes) is memcpy. describe() is the description of the structs Call and Gather (cstruct.h).
 
 Arguments are addresses (ints) of arrays the caller keeps alive. The GIL stays held (an FMU's logger
 callback into Python still works: ctypes callbacks take the GIL they already have). The extension module
-fmicalls, compiled by orchestrator/cbuild.py.
+fmicalls, built at install time (pyproject.toml).
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stddef.h>
 #include <string.h>
 
+#include "cstruct_py.h"
 #include "fmicalls.h"
 
 static int arguments(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t wanted, const char *usage) {
@@ -65,10 +66,19 @@ static PyObject *py_copy(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     Py_RETURN_NONE;
 }
 
+static const StructInfo structs[] = {FMICALLS_STRUCTS};
+
+static PyObject *py_describe(PyObject *self, PyObject *unused) {
+    (void)self;
+    (void)unused;
+    return structs_text(structs, sizeof(structs) / sizeof(structs[0]));
+}
+
 static PyMethodDef methods[] = {
     {"calls", (PyCFunction)(void (*)(void))py_calls, METH_FASTCALL, "FMI calls in order"},
     {"gather", (PyCFunction)(void (*)(void))py_gather, METH_FASTCALL, "buffer values into row cells"},
     {"copy", (PyCFunction)(void (*)(void))py_copy, METH_FASTCALL, "memcpy"},
+    {"describe", py_describe, METH_NOARGS, "the description of the structs Call and Gather"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "fmicalls", NULL, -1, methods,

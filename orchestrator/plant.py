@@ -24,6 +24,7 @@ changed ones only, through arrays built once).
 
 from __future__ import annotations
 
+import ctypes
 import math
 from collections.abc import Callable
 from ctypes import POINTER, byref, c_double, c_int, c_void_p, cast
@@ -82,11 +83,14 @@ def _make_solver(nx: int, nz: int, calls: ModelCalls, start: float, max_step: fl
     fmu = calls.instance
     from fmpy.sundials import CVodeSolver
     from fmpy.sundials.cvode import CV_ROOT_RETURN, CV_NORMAL, CVode, CVodeGetRootInfo, sundials_cvode
-    from fmpy.sundials.nvector_serial import N_Vector
     from fmpy.sundials.sundials_types import realtype
 
     from orchestrator.cvode import NewtonSystem
+    from orchestrator.cvode import context as cvode_context
 
+    set_user_data = sundials_cvode.CVodeSetUserData
+    set_user_data.argtypes = [c_void_p, c_void_p]
+    set_user_data.restype = c_int
     set_stop_time = sundials_cvode.CVodeSetStopTime
     set_stop_time.argtypes = [c_void_p, realtype]
     set_stop_time.restype = c_int
@@ -100,9 +104,11 @@ def _make_solver(nx: int, nz: int, calls: ModelCalls, start: float, max_step: fl
             super().__init__(**kwargs)
             self.nominal = np.ones(self.nx)
             self._read_nominals()
+            # the Newton matrix's difference quotients call the FMU directly (not through FMPy's wrappers)
+            self.context = cvode_context(fmu, self.nx, self.nz, self.discrete)
+            set_user_data(self.cvode_mem, ctypes.addressof(self.context))
             self.newton = NewtonSystem(self.cvode_mem, self.sunctx, self.x, self.A, self.nx, self.nominal,
-                                       evaluate=lambda t, y, ydot: self.f(t, cast(y, N_Vector), cast(ydot, N_Vector),
-                                                                          None))
+                                       self.context)
 
         def _read_nominals(self) -> None:
             if not self.discrete:

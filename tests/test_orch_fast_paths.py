@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from orchestrator import batch, native, recorder
+from orchestrator import recorder
 from orchestrator.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,11 +31,9 @@ CASES = {
     "stand_cs": ["plant.interface=co_simulation"],
     "swing_me": [*SWING, *SENSORS, "stop_time=3.0"],
     "swing_cs": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation"],
-    "swing_me_python_callbacks": [*SWING, *SENSORS, "stop_time=3.0"],
     "swing_cs_delay": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation",
                        "controllers.knee.actuation_delay=2"],
-    "swing_cs_python_batches": [*SWING, *SENSORS, "stop_time=3.0", "plant.interface=co_simulation"],
-    "swing_me_python_batches": [*SWING, *SENSORS, "stop_time=3.0", "controllers.knee.actuation_delay=1"],
+    "swing_me_delay": [*SWING, *SENSORS, "stop_time=3.0", "controllers.knee.actuation_delay=1"],
 }
 
 
@@ -47,14 +45,7 @@ def _run(out: Path, sets: list[str]) -> dict:
 def test_fast_paths_match_reference(case: str, built_fmus: Path, tmp_path: Path,
                                     monkeypatch: pytest.MonkeyPatch) -> None:
     sets = CASES[case]
-    if case.endswith("python_callbacks"):
-        monkeypatch.setattr(native, "_tried", True)
-        monkeypatch.setattr(native, "_loaded", None)
-    if case.endswith("python_batches"):  # no compiled fmicalls: its Python fallback
-        monkeypatch.setattr(batch, "_looked_up", True)
-        monkeypatch.setattr(batch, "_module", None)
     fast = _run(tmp_path / "fast", sets)
-    monkeypatch.undo()
     monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
     reference = _run(tmp_path / "reference", sets)
     assert fast["status"] == reference["status"] == "completed", (fast["reason"], reference["reason"])
@@ -97,14 +88,14 @@ def test_model_exchange_passes_and_input_restarts_run_in_c(built_fmus: Path, tmp
     assert (tmp_path / "fast" / "result.csv").read_bytes() == (tmp_path / "reference" / "result.csv").read_bytes()
 
 
-def _jacobian_after_run(sets: list[str]) -> tuple[tuple[int, ...], bytes]:
+def _jacobian_after_run(scenario: Path, sets: list[str]) -> tuple[tuple[int, ...], bytes]:
     """(Jacobian requests, computed ones, steps, linear-solver setups, solves, summed LU sizes) and the last kept
     Jacobian of a run's ME plant."""
     from orchestrator.master import Master
     from orchestrator.runner import cleanup, prepare
     from orchestrator.scenario import load
 
-    plan = prepare(load(STAND, ["report=false", *sets]))
+    plan = prepare(load(scenario, ["report=false", *sets]))
     try:
         master = Master(plan, recorder.Recorder(None, plan.record))
         assert master.run().status == "completed"
@@ -116,28 +107,21 @@ def _jacobian_after_run(sets: list[str]) -> tuple[tuple[int, ...], bytes]:
 
 
 @pytest.mark.parametrize("own_linear_solver", [True, False])
-def test_newton_system_is_the_same_on_every_path(own_linear_solver: bool, built_fmus: Path,
+def test_newton_system_is_the_same_on_both_paths(own_linear_solver: bool, built_fmus: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
-    """The C Newton system, the Python one and the reference path's compute the same Jacobians, bit for bit,
-    serve restarts from the kept one (fewer computed than CVODE asked for) and factor the same reduced
-    matrices; also with SUNDIALS' own dense solver (used should its structure not be as expected), then with
-    results bit-identical to each other as well."""
+    """The direct path and FMPy's (its CVodeSolver and wrappers) compute the same Jacobians, bit for bit, serve
+    restarts from the kept one (fewer computed than CVODE asked for) and factor the same reduced matrices; also
+    with SUNDIALS' own dense solver (used should its structure not be as expected)."""
     from orchestrator import cvode
 
     sets = [*SWING, "stop_time=1.0"]
     layout = None if own_linear_solver else False  # None: checked (and found as expected) on first use
     monkeypatch.setattr(cvode, "_layout", layout)
-    runs = {"c": _jacobian_after_run(sets)}
-    assert native.library() is not None  # else "c" was the Python path too
-    monkeypatch.setattr(native, "_tried", True)
-    monkeypatch.setattr(native, "_loaded", None)
-    runs["python"] = _jacobian_after_run(sets)
-    monkeypatch.undo()
-    monkeypatch.setattr(cvode, "_layout", layout)
+    runs = {"direct": _jacobian_after_run(STAND, sets)}
     monkeypatch.setenv("ORCHESTRATOR_FMI", "fmpy")
-    runs["reference"] = _jacobian_after_run(sets)
-    assert runs["c"] == runs["python"] == runs["reference"]
-    (asked, computed, _steps, setups, _solves, rest_sum), _kept = runs["c"]
+    runs["fmpy"] = _jacobian_after_run(STAND, sets)
+    assert runs["direct"] == runs["fmpy"]
+    (asked, computed, _steps, setups, _solves, rest_sum), _kept = runs["direct"]
     assert 0 < computed < asked
     if own_linear_solver:
         assert 0 < rest_sum < setups * 52  # the LU is smaller than the plant's 52 states
@@ -145,3 +129,30 @@ def test_newton_system_is_the_same_on_every_path(own_linear_solver: bool, built_
         assert setups == 0  # SUNDIALS' dense solver did the work
 
 
+@pytest.mark.parametrize("own_linear_solver", [True, False])
+def test_the_kept_jacobian_is_the_closed_form_one(own_linear_solver: bool, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """On the harmonic oscillator x' = v, v' = -omega^2 x (tests/fmus/glue_oscillator, coupled: an LU of both
+    states) the Newton matrix's Jacobian is [[0, 1], [-omega^2, 0]], and the trajectory is cos(omega t)."""
+    import numpy as np
+    import yaml
+
+    from orchestrator import cvode
+
+    from conftest import test_fmu
+
+    omega = 3.0
+    scenario = tmp_path / "oscillator.yaml"
+    scenario.write_text(yaml.safe_dump({
+        "plant": {"fmu": str(test_fmu("glue_oscillator")), "parameters": {"omega": omega, "switch_time": 10.0},
+                  "relative_tolerance": 1e-10},
+        "step": 0.005, "stop_time": 2.0, "report": False, "record": ["x", "v"]}))
+    monkeypatch.setattr(cvode, "_layout", None if own_linear_solver else False)
+    (asked, computed, _steps, setups, _solves, _rest), kept = _jacobian_after_run(scenario, [])
+    jacobian = np.frombuffer(kept).reshape(2, 2).T  # kept column by column
+    assert np.allclose(jacobian, [[0.0, 1.0], [-omega ** 2, 0.0]], rtol=0, atol=1e-6 * omega ** 2)
+    assert computed >= 1 and (setups > 0) == own_linear_solver
+    summary = run_scenario(scenario, tmp_path / "out", progress=False)
+    columns = recorder.read_csv(tmp_path / "out" / "result.csv")
+    assert summary["status"] == "completed"
+    assert np.max(np.abs(columns["x"] - np.cos(omega * columns["time"]))) < 1e-6
