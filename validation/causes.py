@@ -83,6 +83,15 @@ CANDIDATES: tuple[Candidate, ...] = (
               (PLANT + "human.start.min_speed=0",), HUMAN),
     Candidate("stop_rule", "stop step at once (paper), not slowing down first above 1.1 m/s",
               (PLANT + "human.stop.max_speed=0",), HUMAN),
+    # further deviations of docs/deviations.md that act in these rows (not named by the issue)
+    Candidate("accelerate_once", "eq. 2 against the new target while it rises (paper), not the stride's own",
+              (PLANT + "human.thrust.accelerate_once=false",), HUMAN),
+    Candidate("heel_strike_rule", "residual heel strike at F_n > 0 (paper), not 0.05 body weights after 1 cm "
+              "clearance", (PLANT + "human.strike_force=0", PLANT + "human.foot_clearance=0"), HUMAN),
+    Candidate("no_flexed_stance_damping", "no extra damping of a far-flexed stance knee (Fig. 6 has none)",
+              (KNEE + "stance_flexion_gain=0",), DAMPER),
+    Candidate("no_stance_exit", "no T14/T24 stance-to-swing recovery (Fig. 6 has none)",
+              (KNEE + "stance_exit_duration=0",), DAMPER),
     # the rotor power: one part of the drive train, or of what drives it, changed at a time
     Candidate("gear_no_load_loss", "friction law: no load-dependent gear loss (η = 1 both ways)",
               (PLANT + "gear.forward.efficiency=1", PLANT + "gear.backward.efficiency=1"), ROTOR),
@@ -172,12 +181,12 @@ def _stance(r: dict[str, Outcome]) -> tuple[str, bool]:
 
 def _rotor(r: dict[str, Outcome]) -> tuple[str, bool]:
     o = r["powered"]
+    if o.summary.get("status") != "completed":  # the energy window's mean powers mean nothing then
+        return A.outcome_text(o.summary), False
     rows, e = A.powered_rows(o.case, o.out, o.summary, o.case, o.out, o.summary, o.case, o.out, o.summary)
     # rotor work = drive-train losses (gear friction, series damper) + work into the knee (+ stored change)
     text = (f"net {e['rotor_net']:+.1f} W (+{e['rotor_pos']:.1f}/{e['rotor_neg']:.1f}); ∫q̇T_A {e['actuator']:.1f}, "
             f"losses {e['rotor_net'] - e['actuator']:.1f}")
-    if o.summary.get("status") != "completed":
-        text = A.outcome_text(o.summary) + "; " + text
     return text, bool(rows[2].passed)
 
 
@@ -195,10 +204,10 @@ def _code_outcome(cc: CodeCandidate, target: Target, today: dict[str, Outcome]) 
         d = A.load(today[b].out)
         at = d["time"][(d["human_state"] // 10) % 10 == cc.residual_state]
         if len(at):
-            entered.append(float(at[0]))
+            entered.append(f"{b} from {at[0]:.1f} s")
     if not entered:
-        return "the run never enters the state it acts in: unchanged by construction"
-    return f"acts from {min(entered):.1f} s: not measured (no parameter; {cc.where})"
+        return "the runs never enter the state it acts in: unchanged by construction"
+    return f"acts in {', '.join(entered)}: not measured here (no parameter)"
 
 
 def table_rows(today: dict[str, Outcome], runs: dict[str, Outcome]) -> list[list[str]]:
@@ -221,16 +230,17 @@ def table_rows(today: dict[str, Outcome], runs: dict[str, Outcome]) -> list[list
 def section(res: dict[str, Outcome]) -> list[str]:
     """The report section; ``res`` holds today's cases and the variants by case id."""
     rows = table_rows(res, res)
-    commands = [res[c.id].command for c in cases()[:3]]
+    commands = [res[variant(c, TARGETS[c.rows[0]].bases[0]).id].command for c in CANDIDATES]
     return ["## Isolating the causes (issue 22): one deviation set back at a time\n",
             "Each candidate is one parameter or behaviour of docs/deviations.md set back to the paper's text (for "
             "the rotor power: one part of the drive train, the current path or the knee trajectory changed), every "
-            "other value at today's default; each row is judged as in the table above. The stance row here asks "
-            f"for the issue's band: each leg within ±{STANCE_BAND:g} points of the paper's 53 / 57 % (intact "
-            "longer). Rotor: work into the knee ∫q̇T_A plus the drive train's losses (the difference) make the net "
-            "rotor power.\n",
+            "other value at today's default. Each row is judged as the report's row is (validation/analysis.py), "
+            f"except the stance row, which asks for the issue's band: each leg within ±{STANCE_BAND:g} points of "
+            "the paper's 53 / 57 % (intact longer). Outcome: the row's value with the candidate, today's value (or "
+            "unchanged), and the verdict. Rotor: the net rotor power is the work into the knee ∫q̇T_A plus the drive "
+            "train's losses (gear friction, series damper; the difference).\n",
             render_table(["candidate", "row", "outcome"], rows) + "\n",
-            "Each run is its row's command with the candidate's `--set` added, e.g.:\n",
+            "Each run is its row's command with the candidate's `--set` added; one per candidate:\n",
             "```sh\n" + "\n".join(commands) + "\n```\n"]
 
 

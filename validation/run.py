@@ -14,6 +14,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from validation import analysis as A  # noqa: E402
 from validation import biped as B  # noqa: E402
+from validation import causes as CZ  # noqa: E402
 from validation import stride_orbit as SO  # noqa: E402
 from validation.cases import (DELAYS, ENCODER_BITS, NOISE_LEVELS, ROOT, SPEEDS, Outcome,  # noqa: E402
                               all_cases, run_all, timing_pair)
@@ -51,8 +52,8 @@ def speed_plot(path: Path, sums: dict[float, dict]) -> None:
 
 def reuse_or_run(out_dir: Path, workers: int, reuse: bool) -> dict[str, Outcome]:
     runs = out_dir / "runs"
-    done = reuse_or_run_cases(all_cases() + B.biped_cases() + B.orbit_cases() + SO.stride_cases(), runs, workers,
-                              reuse)
+    done = reuse_or_run_cases(all_cases() + B.biped_cases() + B.orbit_cases() + SO.stride_cases() + CZ.cases(),
+                              runs, workers, reuse)
     # the socket's run-time ratio needs the socket run's end time: a second phase, in one worker
     socket = done["socket"].summary
     end = float(socket.get("end_time", 0.0)) or 45.0
@@ -135,6 +136,7 @@ def build(out_dir: Path, res: dict[str, Outcome], wall: float, reused: bool = Fa
                   ["regenerable (−energy.electrical_negative)", "6.3", f"{-energy['elec_neg']:.1f}"],
                   ["Joule loss (energy.joule)", "6.9", f"{energy['joule']:.1f}"],
                   ["motor efficiency, rotor + / electrical +", "–", f"{100 * energy['efficiency']:.0f} %"]]) + "\n"]
+    extra += CZ.section(res)  # issue 22: each deviation set back alone, the misses run again
     extra += ["## Notes on method\n",
               "- Every run is the orchestrator CLI on a scenario file with `--set` overrides, as printed; the runs "
               "live in `results/validation/runs/<case>/` (summary.json, result.csv, report.png).",
