@@ -1,19 +1,23 @@
 """Before/after on a drifting machine: the 40 s trial on two FMU folders, runs paired and alternating.
 
     python -m bench.compare BEFORE_DIR AFTER_DIR [--pairs N] [--interface cs|me] [--set KEY=VALUE ...]
+                            [--supervise-after]
 
 Each folder holds plant.fmu and the knee FMUs (e.g. a copy of fmus/ before a change). The runs go in one
 process, BEFORE and AFTER alternating (the order swapped every pair), so that a slow spell of the machine
 falls on both; the result is the median and quartiles of the per-pair ratios AFTER / BEFORE of the master's
 wall time, besides each folder's minimum and median. Not part of ``make bench``: it answers "did this change
 make the run faster", which the machine's drift between runs minutes apart hides in two separate
-benches.
+benches. ``--supervise-after``: the AFTER runs are supervised (``orchestrator.supervise``, as the CLI runs them)
+and every run is timed whole (the ``run_scenario`` call: loading, the fork, the master, the summary), so that
+the ratio with the same folder on both sides is the supervision's cost.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import time
 from pathlib import Path
 from typing import Any
 
@@ -32,18 +36,23 @@ def paired_ratios(before: list[float], after: list[float]) -> dict[str, float]:
     return {"median": statistics.median(ratios), "q1": q1, "q3": q3}
 
 
-def run_pairs(folders: tuple[Path, Path], pairs: int, interface: str, sets: list[str]) -> dict[Path, list[float]]:
+def run_pairs(folders: tuple[Path, Path], pairs: int, interface: str, sets: list[str],
+              supervise_after: bool = False) -> dict[Path, list[float]]:
     cases = {folder: Case(folder.name, SCENARIO, [f"plant.interface={INTERFACES[interface]}", "report=false",
                                                   f"plant.fmu={folder / 'plant.fmu'}",
                                                   f"controllers.knee.fmu={folder / 'damping_knee.fmu'}", *sets])
              for folder in folders}
-    walls: dict[Path, list[float]] = {folder: [] for folder in folders}
+    from orchestrator.supervise import Limits
+
+    sides = {0: "before", 1: "after"}
+    walls: dict[str, list[float]] = {side: [] for side in sides.values()}
     for k in range(pairs):
-        for folder in folders if k % 2 == 0 else folders[::-1]:
-            summary = run_case(cases[folder])
+        for i in (0, 1) if k % 2 == 0 else (1, 0):
+            started = time.perf_counter()
+            summary = run_case(cases[folders[i]], supervised=Limits() if supervise_after and i == 1 else None)
             if summary["status"] != "completed":
-                raise SystemExit(f"compare: {folder}: the run did not complete: {summary.get('reason')}")
-            walls[folder].append(summary["wall_time"])
+                raise SystemExit(f"compare: {folders[i]}: the run did not complete: {summary.get('reason')}")
+            walls[sides[i]].append(time.perf_counter() - started if supervise_after else summary["wall_time"])
     return walls
 
 
@@ -54,16 +63,18 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=20)
     parser.add_argument("--interface", choices=sorted(INTERFACES), default="cs")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--supervise-after", action="store_true",
+                        help="run AFTER supervised and time every run whole (the supervision's cost)")
     args = parser.parse_args()
     folders = (args.before.resolve(), args.after.resolve())
     for folder in folders:
         if not (folder / "plant.fmu").is_file():
             raise SystemExit(f"compare: {folder}: no plant.fmu there")
-    walls = run_pairs(folders, args.pairs, args.interface, args.sets)
+    walls = run_pairs(folders, args.pairs, args.interface, args.sets, args.supervise_after)
     for name, folder in zip(("before", "after"), folders):
-        values = walls[folder]
+        values = walls[name]
         print(f"{name:6s} {folder}: min {min(values):.4f} s  median {statistics.median(values):.4f} s")
-    ratio: dict[str, Any] = paired_ratios(walls[folders[0]], walls[folders[1]])
+    ratio: dict[str, Any] = paired_ratios(walls["before"], walls["after"])
     print(f"after / before, per pair: median {ratio['median']:.3f} (quartiles {ratio['q1']:.3f}–{ratio['q3']:.3f})")
 
 

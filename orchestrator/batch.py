@@ -22,6 +22,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 
 from orchestrator import cbuild, cstructs
+from orchestrator.beacon import CODES
 
 INDEX = np.dtype(c_long)  # the C code's index type
 
@@ -73,7 +74,8 @@ class CallList:
         self._native = module()
         self._table = (struct("Call") * max(len(calls), 1))()
         for entry, c in zip(self._table, calls):
-            entry.kind, entry.function, entry.component = (1 if c.step else 0), address(c.function), c.component
+            entry.kind, entry.code, entry.function = (1 if c.step else 0), CODES[c.name], address(c.function)
+            entry.component = c.component
             entry.refs, entry.n, entry.values = c.refs, c.n, c.values
         self.address = addressof(self._table) if calls else 0  # of the table, for C code that runs it too
         self._args = (self.address, len(calls))

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from orchestrator.errors import Terminated, UserError
+from orchestrator.errors import UserError
 from orchestrator.fmu import open_fmu
 
 
@@ -39,6 +39,11 @@ def _parser() -> argparse.ArgumentParser:
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
                           help="show progress even when stderr is not a terminal")
     progress.add_argument("--no-progress", dest="progress", action="store_false")
+    run.add_argument("--call-timeout", type=float, default=10.0, metavar="SECONDS",
+                     help="an FMI call that has not returned after this wall time hangs: the run is killed and "
+                     "fails naming the FMU and the call (0: no limit; default 10)")
+    run.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+                     help="the whole run's wall-time limit: killed and failed after it (default: none)")
     sweep.add_argument("--vary", dest="axes", action="append", required=True, metavar="KEY=[V1,V2,...]",
                        help="a key as for --set and a YAML list of its values; several --vary: all combinations")
     sweep.add_argument("--out", type=Path, default=None,
@@ -60,18 +65,17 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _terminate(signum: int, frame: Any) -> None:
-    raise Terminated()
-
-
 def _run(args: argparse.Namespace) -> int:
-    from orchestrator.runner import run_scenario
+    from orchestrator.runner import run_scenario, terminate
+    from orchestrator.supervise import Limits
 
-    # SIGTERM ends the run as an interrupted one: summary.json and every row so far (the C loop sees it at
-    # its next return to Python, at most a block of rows or flush_seconds later)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    if args.call_timeout < 0 or (args.timeout is not None and args.timeout <= 0):
+        raise UserError(f"--call-timeout {args.call_timeout:g} / --timeout {args.timeout}: expected seconds > 0 "
+                        "(--call-timeout 0: no limit)")
+    previous = signal.signal(signal.SIGTERM, terminate)
     try:
-        summary = run_scenario(args.scenario, args.out, args.sets, args.controllers, args.progress)
+        summary = run_scenario(args.scenario, args.out, args.sets, args.controllers, args.progress,
+                               Limits(args.call_timeout or None, args.timeout))
     finally:
         signal.signal(signal.SIGTERM, previous)
     out = args.out if args.out is not None else Path("results") / summary["scenario"]
@@ -121,7 +125,9 @@ def _orbit(args: argparse.Namespace) -> int:
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise UserError(f"--workers {args.workers}: expected a number of processes >= 1")
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    from orchestrator.runner import terminate
+
+    previous = signal.signal(signal.SIGTERM, terminate)
     try:
         summary = analyse(args.scenario, args.out, args.sets, args.controllers, args.basin,
                           progress=lambda text: print(text, file=sys.stderr), workers=workers)

@@ -364,8 +364,11 @@ static long set_inputs(Program *p, double t) {
     for (j = 0; j < n_order; j++) {
         long type = order[j];
         void *values = type == 0 ? (void *)p->set_real : (void *)(p->set_int + type * p->n_inputs);
-        int s = ((vector_fn)p->set_function[type])(p->component, p->set_refs + type * p->n_inputs,
-                                                    (size_t)count[type], values);
+        int s;
+        beacon_enter_at(p->component, B_SET_REAL + type);
+        s = ((vector_fn)p->set_function[type])(p->component, p->set_refs + type * p->n_inputs, (size_t)count[type],
+                                               values);
+        beacon_leave();
         if (s > 1) return -(8 * type + (s & 7)) - 1;
     }
     return 1;
@@ -401,6 +404,7 @@ static Outcome run_loop(Program *p, long k, long phase, double *block, long rows
     if (p->timing) p->lap = monotonic();
     for (;;) {
         double t = p->t0 + (double)k * p->h;
+        if (beacon != NULL) beacon->time = t;
         if (phase == 0) {
             failed = run_calls(p->reads, p->n_reads);
             lap(p, T_PLANT_IO);
@@ -475,6 +479,13 @@ static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return Py_BuildValue("(llllll)", o.code, o.k, o.phase, o.rows, o.list, o.failed);
 }
 
+static PyObject *py_set_beacon(PyObject *self, PyObject *address) {
+    (void)self;
+    beacon = (volatile Beacon *)PyLong_AsVoidPtr(address);
+    if (PyErr_Occurred()) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_describe(PyObject *self, PyObject *unused) {
     (void)self;
     (void)unused;
@@ -484,6 +495,7 @@ static PyObject *py_describe(PyObject *self, PyObject *unused) {
 static PyMethodDef methods[] = {
     {"run", (PyCFunction)(void (*)(void))py_run, METH_FASTCALL, "the Co-Simulation loop from step k"},
     {"describe", py_describe, METH_NOARGS, "the description of the structs of the program"},
+    {"set_beacon", py_set_beacon, METH_O, "the address of the beacon the calls mark (beacon.h)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "csloop", NULL, -1, methods, NULL, NULL, NULL, NULL};

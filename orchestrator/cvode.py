@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrator import native
+from orchestrator import beacon, native
 from orchestrator.fmi import FMI2_WARNING, ModelCalls
 
 # CVODE steps over which a kept Jacobian may serve restarts (CVODE itself refreshes it every 51 steps of one run,
@@ -280,17 +280,23 @@ class DirectCvode:
 
     # ---- FMU access ---------------------------------------------------------------------------------------
     def _get_x(self) -> None:
+        beacon.enter(self.component, "fmi2GetContinuousStates")
         status = self.calls.get_x_fn(self.component, self.px_address, self.nx)
+        beacon.leave()
         if status > FMI2_WARNING:
             raise FMICallException(function="fmi2GetContinuousStates", status=status)
 
     def _set_x(self) -> None:
+        beacon.enter(self.component, "fmi2SetContinuousStates")
         status = self.calls.set_x_fn(self.component, self.px_address, self.nx)
+        beacon.leave()
         if status > FMI2_WARNING:
             raise FMICallException(function="fmi2SetContinuousStates", status=status)
 
     def _get_nominals(self) -> None:
+        beacon.enter(self.component, "fmi2GetNominalsOfContinuousStates")
         status = self.calls.get_nominals_fn(self.component, self.nominal.ctypes.data, self.nx)
+        beacon.leave()
         if status > FMI2_WARNING:
             raise FMICallException(function="fmi2GetNominalsOfContinuousStates", status=status)
 

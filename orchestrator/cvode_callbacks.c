@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <time.h>
 
+#include "beacon.h"
 #include "cstruct.h"
 typedef int (*set_time_fn)(void *, double);
 typedef int (*vector_fn)(void *, double *, size_t);
@@ -95,6 +96,23 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* The FMI calls, each marked in the beacon (beacon.h) while it runs. */
+static int marked_time(Context *c, set_time_fn f, double t) {
+    int s;
+    beacon_enter(c->component, B_SET_TIME, t);
+    s = f(c->component, t);
+    beacon_leave();
+    return s;
+}
+
+static int marked_vector(Context *c, vector_fn f, long code, double *values, size_t n) {
+    int s;
+    beacon_enter_at(c->component, code);
+    s = f(c->component, values, n);
+    beacon_leave();
+    return s;
+}
+
 static int fail(Context *c, int function, int status) {
     c->failed_function = function;
     c->failed_status = status;
@@ -103,28 +121,28 @@ static int fail(Context *c, int function, int status) {
 
 static int rhs(Context *c, double t, void *y, void *ydot) {
     int s;
-    s = c->set_time(c->component, t);
+    s = marked_time(c, c->set_time, t);
     if (s > 1) return fail(c, 1, s);
     if (c->discrete) {
         c->data(ydot)[0] = 0.0;
         return 0;
     }
-    s = c->set_x(c->component, c->data(y), c->nx);
+    s = marked_vector(c, c->set_x, B_SET_CONTINUOUS_STATES, c->data(y), c->nx);
     if (s > 1) return fail(c, 2, s);
-    s = c->get_dx(c->component, c->data(ydot), c->nx);
+    s = marked_vector(c, c->get_dx, B_GET_DERIVATIVES, c->data(ydot), c->nx);
     if (s > 1) return fail(c, 3, s);
     return 0;
 }
 
 static int root(Context *c, double t, void *y, double *gout) {
     int s;
-    s = c->set_time(c->component, t);
+    s = marked_time(c, c->set_time, t);
     if (s > 1) return fail(c, 1, s);
     if (!c->discrete) {
-        s = c->set_x(c->component, c->data(y), c->nx);
+        s = marked_vector(c, c->set_x, B_SET_CONTINUOUS_STATES, c->data(y), c->nx);
         if (s > 1) return fail(c, 2, s);
     }
-    s = c->get_z(c->component, gout, c->nz);
+    s = marked_vector(c, c->get_z, B_GET_EVENT_INDICATORS, gout, c->nz);
     if (s > 1) return fail(c, 4, s);
     return 0;
 }
@@ -203,6 +221,9 @@ static const FieldInfo context_fields[] = {CSTRUCT_FIELDS_INFO(CONTEXT_FIELDS)};
 static const FieldInfo pass_fields[] = {CSTRUCT_FIELDS_INFO(PASS_FIELDS)};
 #undef CSTRUCT_OF
 
+/* The beacon every FMI call marks (beacon.h), NULL for none. */
+void orchestrator_set_beacon(void *address) { beacon = (volatile Beacon *)address; }
+
 /* The description of Reduced, Context and Pass (cstruct.h) into out; returns the length it needs. */
 long orchestrator_describe(char *out, long size) {
     static const StructInfo structs[] = {CSTRUCT_INFO(Reduced, reduced_fields), CSTRUCT_INFO(Context, context_fields),
@@ -217,7 +238,7 @@ int orchestrator_pass(Pass *p, double target, double end) {
     size_t k;
     p->root = p->enter = p->terminate = p->crossed = p->finished = 0;
     if (!c->discrete) {
-        s = p->get_x(c->component, x, c->nx);
+        s = marked_vector(c, p->get_x, B_GET_CONTINUOUS_STATES, x, c->nx);
         if (s > 1) return fail(c, 5, s);
     }
     p->set_stop_time(c->cvode_mem, target);
@@ -225,16 +246,18 @@ int orchestrator_pass(Pass *p, double target, double end) {
     p->flag = p->cvode(c->cvode_mem, target, p->x, &p->time, p->normal);
     if (c->failed_function) return -1;
     if (!c->discrete) {
-        s = c->set_x(c->component, x, c->nx);
+        s = marked_vector(c, c->set_x, B_SET_CONTINUOUS_STATES, x, c->nx);
         if (s > 1) return fail(c, 2, s);
     }
     if (p->flag < 0) return -1;
     p->root = p->flag == p->root_return;
     if (!p->root) p->time = target;
-    s = c->set_time(c->component, p->time);
+    s = marked_time(c, c->set_time, p->time);
     if (s > 1) return fail(c, 1, s);
     if (p->needs_completed) {
+        beacon_enter_at(c->component, B_COMPLETED_INTEGRATOR_STEP);
         s = p->completed(c->component, 1, &enter, &terminate);
+        beacon_leave();
         if (s > 1) return fail(c, 6, s);
         p->enter = enter != 0;
         p->terminate = terminate != 0;
@@ -242,13 +265,13 @@ int orchestrator_pass(Pass *p, double target, double end) {
     }
     if (!p->root && c->nz) {
         if (c->timing) t0 = now();
-        s = c->get_z(c->component, p->z_now, c->nz);
+        s = marked_vector(c, c->get_z, B_GET_EVENT_INDICATORS, p->z_now, c->nz);
         if (c->timing) c->root_seconds += now() - t0;
         if (s > 1) return fail(c, 4, s);
         for (k = 0; k < c->nz; k++) p->crossed |= (p->z_now[k] > 0) != (p->z_prev[k] > 0);
     }
     if (!p->root && !p->enter && !p->crossed && p->time == end) {
-        s = c->set_time(c->component, end);
+        s = marked_time(c, c->set_time, end);
         if (s > 1) return fail(c, 1, s);
         p->finished = 1;
     }
@@ -267,15 +290,15 @@ int orchestrator_input_restart(Pass *p, double time) {
     size_t k;
     p->crossed = 0;
     if (c->nz) {
-        s = c->get_z(c->component, p->z_now, c->nz);
+        s = marked_vector(c, c->get_z, B_GET_EVENT_INDICATORS, p->z_now, c->nz);
         if (s > 1) return fail(c, 4, s);
         for (k = 0; k < c->nz; k++) p->crossed |= (p->z_now[k] > 0) != (p->z_prev[k] > 0);
         if (p->crossed) return 0;
     }
     if (!c->discrete) {
-        s = p->get_x(c->component, c->data(p->x), c->nx);
+        s = marked_vector(c, p->get_x, B_GET_CONTINUOUS_STATES, c->data(p->x), c->nx);
         if (s > 1) return fail(c, 5, s);
-        s = p->get_nominals(c->component, c->nominal, c->nx);
+        s = marked_vector(c, p->get_nominals, B_GET_NOMINALS, c->nominal, c->nx);
         if (s > 1) return fail(c, 7, s);
         for (k = 0; k < c->nx; k++) p->abstol[k] = c->nominal[k] * p->rtol;
     }

@@ -22,6 +22,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
+from orchestrator import beacon
 from orchestrator.batch import Call, CallList
 from orchestrator.fmu import Port
 
@@ -152,7 +153,9 @@ class Writer:
         for i, name in enumerate(self.names):
             buffer[i] = float(values[name])
         refs, n, data = self._args
+        beacon.enter(self.calls.component, "fmi2SetReal")
         status = self._function(self.calls.component, refs, n, data)
+        beacon.leave()
         if status > FMI2_WARNING:
             raise FMICallException(function="fmi2SetReal", status=status)
 
@@ -254,7 +257,9 @@ def _raw_set(calls: Calls, kind: str, refs: list[int], values: list[Any]) -> Non
         buffer: Any = (c_double * n)(*values)
     else:
         buffer = (c_int * n)(*[int(v) for v in values])
+    beacon.enter(calls.component, name)
     check(name, function(calls.component, addressof(vr), n, addressof(buffer)))
+    beacon.leave()
 
 
 class ModelCalls(Calls):
@@ -277,13 +282,17 @@ class ModelCalls(Calls):
 
     def set_time(self, time: float) -> None:
         if self.raw:
+            beacon.enter(self.component, "fmi2SetTime")
             check("fmi2SetTime", self.set_time_fn(self.component, time))
+            beacon.leave()
         else:
             self.instance.setTime(time)
 
     def event_indicators(self, z: np.ndarray) -> None:
         if self.raw:
+            beacon.enter(self.component, "fmi2GetEventIndicators")
             check("fmi2GetEventIndicators", self.get_z_fn(self.component, z.ctypes.data, len(z)))
+            beacon.leave()
         else:
             from ctypes import POINTER
 
@@ -291,8 +300,10 @@ class ModelCalls(Calls):
 
     def completed_integrator_step(self) -> tuple[bool, bool]:
         if self.raw:
+            beacon.enter(self.component, "fmi2CompletedIntegratorStep")
             check("fmi2CompletedIntegratorStep",
                   self.completed_fn(self.component, 1, self._p_enter, self._p_terminate))
+            beacon.leave()
             return self._enter.value != 0, self._terminate.value != 0
         enter, terminate = self.instance.completedIntegratorStep()
         return bool(enter), bool(terminate)
@@ -314,7 +325,9 @@ class SlaveCalls(Calls):
 
     def do_step(self, t: float, h: float) -> None:
         if self.raw:
+            beacon.enter(self.component, "fmi2DoStep")
             status = self.do_step_fn(self.component, t, h, 1)
+            beacon.leave()
             if status > FMI2_WARNING:
                 raise FMICallException(function="fmi2DoStep", status=status)
         else:

@@ -6,7 +6,9 @@ fmi2True) with t and h read from a double[2]. A call of zero values is not made.
 status above fmi2Warning and returns 8 * (that call's index) + its status; -1 when all passed.
 
 gather(list, count, row) copies values from the master's buffers (float64 or int32) into cells of a row.
-copy(target, source, bytes) is memcpy. describe() is the description of the structs Call and Gather (cstruct.h).
+copy(target, source, bytes) is memcpy. describe() is the description of the structs Call, Gather and Beacon (cstruct.h); set_beacon(address) the
+beacon every call marks (beacon.h); exit_at_once() makes an exit() from foreign code end the process
+with its status before the exit handlers of libraries loaded earlier run.
 
 Arguments are addresses (ints) of arrays the caller keeps alive. The GIL stays held (an FMU's logger
 callback into Python still works: ctypes callbacks take the GIL they already have). The extension module
@@ -68,6 +70,32 @@ static PyObject *py_copy(PyObject *self, PyObject *const *args, Py_ssize_t nargs
 
 static const StructInfo structs[] = {FMICALLS_STRUCTS};
 
+#ifdef __GLIBC__
+#include <unistd.h>
+/* The run's process ends at once when foreign code calls exit(): before the exit handlers of the libraries
+   loaded earlier (which may not survive a fork, as a thread pool's) turn that exit into an abort. */
+static void exit_at_once(int status, void *unused) {
+    (void)unused;
+    _exit(status);
+}
+#endif
+
+static PyObject *py_exit_at_once(PyObject *self, PyObject *unused) {
+    (void)self;
+    (void)unused;
+#ifdef __GLIBC__
+    on_exit(exit_at_once, NULL);
+#endif
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_set_beacon(PyObject *self, PyObject *address) {
+    (void)self;
+    beacon = (volatile Beacon *)PyLong_AsVoidPtr(address);
+    if (PyErr_Occurred()) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_describe(PyObject *self, PyObject *unused) {
     (void)self;
     (void)unused;
@@ -78,7 +106,9 @@ static PyMethodDef methods[] = {
     {"calls", (PyCFunction)(void (*)(void))py_calls, METH_FASTCALL, "FMI calls in order"},
     {"gather", (PyCFunction)(void (*)(void))py_gather, METH_FASTCALL, "buffer values into row cells"},
     {"copy", (PyCFunction)(void (*)(void))py_copy, METH_FASTCALL, "memcpy"},
-    {"describe", py_describe, METH_NOARGS, "the description of the structs Call and Gather"},
+    {"describe", py_describe, METH_NOARGS, "the description of the structs Call, Gather and Beacon"},
+    {"set_beacon", py_set_beacon, METH_O, "the address of the beacon the calls mark (beacon.h)"},
+    {"exit_at_once", py_exit_at_once, METH_NOARGS, "exit() from now on ends the process before other exit handlers"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "fmicalls", NULL, -1, methods,

@@ -5,14 +5,17 @@
 
 #include <stddef.h>
 
+#include "beacon.h"
 #include "cstruct.h"
 
 typedef int (*vector_fn)(void *, const void *, size_t, void *);
 typedef int (*step_fn)(void *, double, double, int);
 
-/* kind 0: a vector get/set, 1: fmi2DoStep; refs: value references, or for fmi2DoStep a double[2] {t, h} */
+/* kind 0: a vector get/set, 1: fmi2DoStep; code: the function's (beacon.h); refs: value references, or for
+   fmi2DoStep a double[2] {t, h} */
 #define CALL_FIELDS(F, A) \
     F(long, kind, 'l') \
+    F(long, code, 'l') \
     F(void *, function, 'p') \
     F(void *, component, 'p') \
     F(const void *, refs, 'p') \
@@ -35,20 +38,24 @@ static const FieldInfo call_fields[] = {CSTRUCT_FIELDS_INFO(CALL_FIELDS)};
 #define CSTRUCT_OF Gather
 static const FieldInfo gather_fields[] = {CSTRUCT_FIELDS_INFO(GATHER_FIELDS)};
 #undef CSTRUCT_OF
-#define FMICALLS_STRUCTS CSTRUCT_INFO(Call, call_fields), CSTRUCT_INFO(Gather, gather_fields)
+#define FMICALLS_STRUCTS \
+    CSTRUCT_INFO(Call, call_fields), CSTRUCT_INFO(Gather, gather_fields), CSTRUCT_INFO(Beacon, beacon_fields)
 
 static long run_calls(const Call *calls, long count) {
     long i;
     for (i = 0; i < count; i++) {
         const Call *c = calls + i;
         int s;
+        if (c->kind == 0 && c->n == 0) continue;
         if (c->kind == 1) {
             const double *th = (const double *)c->refs;
+            beacon_enter(c->component, c->code, th[0]);
             s = ((step_fn)c->function)(c->component, th[0], th[1], 1);
         } else {
-            if (c->n == 0) continue;
+            beacon_enter_at(c->component, c->code);
             s = ((vector_fn)c->function)(c->component, c->refs, c->n, c->values);
         }
+        beacon_leave();
         if (s > 1) return 8 * i + (s & 7);
     }
     return -1;

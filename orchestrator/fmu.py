@@ -41,6 +41,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.model_description import ModelDescription, read_model_description
 
+from orchestrator import beacon
 from orchestrator.errors import FmuError, UserError
 from orchestrator.units import DIMENSIONS, SiUnit
 
@@ -406,11 +407,14 @@ def instantiate(fmu: FmuFile, kind: str, instance_name: str, logbook: LogBook) -
                        instanceName=instance_name)
     except Exception as exc:
         raise FmuError(f"{fmu.path}: cannot load the binary for this platform: {exc}") from None
+    slot = beacon.register(instance_name)  # a supervised run names the FMU of a call that crashes or hangs
+    beacon.watch(instance)
     try:
         instance.instantiate(callbacks=logbook.callbacks, loggingOn=False)
     except Exception as exc:
         reason = logbook.last_problem()
         raise FmuError(f"{fmu.path}: fmi2Instantiate failed: {reason or exc}") from None
+    beacon.registered(slot, instance.component or 0)
     # the standard status categories explain a failed call; chatty ones (events, all) stay off
     status_categories = [c.name for c in description.logCategories if c.name.startswith("logStatus")]
     if status_categories:

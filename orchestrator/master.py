@@ -38,7 +38,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from orchestrator import csloop
+from orchestrator import beacon, csloop
 from orchestrator.batch import CallList
 from orchestrator.errors import ScenarioError, Terminated, UserError
 from orchestrator.fmi import Block, SlaveCalls, Writer, set_values
@@ -418,6 +418,7 @@ class Master:
             status = "limit"
         fall_values, fall_index = self._fall_flag if self._fall_flag is not None else ((0,), 0)
         section, plant = self.section, self.plant
+        mark = beacon.at if beacon.installed() is not None else None  # the supervisor's clock
         if resume:
             at[:] = [plant.time, k]
             self._where = ("plant integration from t = ", plant.time, " s")
@@ -430,6 +431,8 @@ class Master:
             at[0] = t
             at[1] = k
             self._where = ("plant at t = ", t, " s")
+            if mark is not None:
+                mark(t)
             read_plant()
             if fall_values[fall_index] and status != "fell":  # _fallen(), without its frame
                 status = "fell"

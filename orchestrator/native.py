@@ -39,6 +39,8 @@ def _load() -> tuple[ctypes.CDLL, dict[str, type[Structure]]]:
     lib.orchestrator_input_restart.argtypes = [c_void_p, c_double]
     for name in ("orchestrator_pass", "orchestrator_input_restart"):
         getattr(lib, name).restype = c_int
+    lib.orchestrator_set_beacon.argtypes = [c_void_p]
+    lib.orchestrator_set_beacon.restype = None
     lib.orchestrator_describe.argtypes = [c_char_p, c_long]
     lib.orchestrator_describe.restype = c_long
     size = lib.orchestrator_describe(None, 0)

@@ -6,12 +6,18 @@ thread formats it with pyarrow's CSV writer (shortest round-trip text of every d
 bit for bit; ``nan``, ``inf``), appends it and flushes, so a crash loses at most the rows not yet handed over.
 The formatting runs in pyarrow's C++ without the GIL, on another core while the run goes on. The header line
 is written first by ``csv.writer``, so the file is what ``fmpy.util.read_csv`` reads.
+
+With ``shared`` (a ``SharedRows``: memory shared with the process that supervises the run) the blocks
+themselves live there, block after block, the time of rows not yet recorded NaN, so that the rows of a run
+whose process died are still there for its supervisor (``SharedRows.rows``): each row is written whole, after
+the FMI calls of its communication point. Rows past its capacity go to private blocks.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import mmap
 import queue
 import threading
 import time as wallclock
@@ -29,7 +35,7 @@ class Recorder:
     """Writes time + the recorded columns; keeps the rows for metrics and the report (``arrays``)."""
 
     def __init__(self, path: Path | None, names: list[str], block_rows: int = 256,
-                 flush_seconds: float = 0.5) -> None:
+                 flush_seconds: float = 0.5, shared: SharedRows | None = None) -> None:
         self.names = names
         self.path = path
         self.width = len(names) + 1
@@ -37,7 +43,8 @@ class Recorder:
         self.flush_seconds = flush_seconds
         self.write_error: str | None = None  # why result.csv could not be written, once it could not
         self._blocks: list[np.ndarray] = []  # handed-over blocks
-        self._block = np.empty((self.block_rows, self.width), dtype=np.float64)
+        self._shared = shared
+        self._block = self._new_block()
         self._block_address = self._block.ctypes.data
         self._n = 0  # rows in the current block
         self._last_write = wallclock.perf_counter()
@@ -72,6 +79,10 @@ class Recorder:
         n = len(block)
         values = pa.array(np.ascontiguousarray(block.T).ravel())  # column after column
         return pa.RecordBatch.from_arrays([values.slice(i * n, n) for i in range(self.width)], schema=self._schema)
+
+    def _new_block(self) -> np.ndarray:
+        block = self._shared.next_block(self.block_rows, self.width) if self._shared is not None else None
+        return block if block is not None else np.empty((self.block_rows, self.width), dtype=np.float64)
 
     # ---- rows ----------------------------------------------------------------------------------------------
     def sample(self, time: float, values: list[float]) -> None:
@@ -138,7 +149,7 @@ class Recorder:
             return
         block = self._block[:self._n]  # kept as it is; the next rows go into a new block
         self._blocks.append(block)
-        self._block = np.empty((self.block_rows, self.width), dtype=np.float64)
+        self._block = self._new_block()
         self._block_address = self._block.ctypes.data
         self._n = 0
         self._last_write = wallclock.perf_counter()
@@ -166,6 +177,48 @@ class Recorder:
         """Columns by name (plus 'time') as float arrays."""
         data = self.data()
         return {name: data[:, i].copy() for i, name in enumerate(["time", *self.names])}
+
+
+class SharedRows:
+    """Memory for a run's rows that a forked child fills and its parent reads: the count of blocks started and
+    their rows each (in ``HEADER`` bytes), then the blocks. Made before the fork; ``rows`` in the parent."""
+
+    HEADER = 64
+
+    def __init__(self, capacity_rows: int, width: int) -> None:
+        self.width = width
+        self.memory = mmap.mmap(-1, self.HEADER + 8 * max(capacity_rows, 1) * width)  # anonymous, shared
+        self.meta = np.frombuffer(self.memory, dtype=np.int64, count=2)  # blocks started, rows per block
+
+    def next_block(self, rows: int, width: int) -> np.ndarray | None:
+        """The next block of ``rows`` rows (time NaN: none recorded yet), or None when it would not fit."""
+        k = int(self.meta[0])
+        size = 8 * rows * width
+        offset = self.HEADER + k * size
+        if width != self.width or offset + size > len(self.memory):
+            return None
+        block = np.frombuffer(self.memory, dtype=np.float64, count=rows * width, offset=offset).reshape(rows, width)
+        block[:, 0] = math.nan
+        self.meta[1] = rows
+        self.meta[0] = k + 1
+        return block
+
+    def rows(self) -> np.ndarray:
+        """Every row recorded in the blocks started."""
+        count = int(self.meta[0]) * int(self.meta[1]) * self.width
+        values = np.frombuffer(self.memory, dtype=np.float64, count=count, offset=self.HEADER)
+        rows = values.reshape(-1, self.width)
+        return rows[~np.isnan(rows[:, 0])].copy()
+
+
+def write_csv(path: Path, names: list[str], rows: np.ndarray) -> None:
+    """result.csv of these rows at once (what a Recorder writes as the run goes)."""
+    recorder = Recorder(path, names, block_rows=max(len(rows), 1))
+    for row in rows:
+        recorder.sample_row(row)
+    recorder.close()
+    if recorder.write_error is not None:
+        raise OSError(recorder.write_error)
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:

@@ -12,11 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator import biped_metrics, metrics
-from orchestrator.errors import FmuError, ScenarioError, UserError
+from orchestrator.errors import FmuError, ScenarioError, Terminated, UserError
 from orchestrator.fmu import FmuFile, open_fmu
 from orchestrator.master import Master, RunResult
 from orchestrator.progress import Progress
-from orchestrator.recorder import Recorder
+from orchestrator.recorder import Recorder, SharedRows
 from orchestrator.results_folder import claim, write_atomic
 from orchestrator.scenario import Scenario, load, resolved_yaml
 from orchestrator.wiring import PLANT, Plan, plan
@@ -75,6 +75,17 @@ def _clean(value: Any) -> Any:
     return value
 
 
+def read_summary(path: Path) -> dict[str, Any]:
+    with path.open() as handle:
+        return json.load(handle)
+
+
+def terminate(signum: int, frame: Any) -> None:
+    """SIGTERM's handler during a run: the run ends as an interrupted one (summary.json, every row so far; the C
+    loop sees it at its next return to Python, at most a block of rows or flush_seconds later)."""
+    raise Terminated()
+
+
 def write_summary(path: Path, summary: dict[str, Any]) -> None:
     """Written atomically: a reader sees the old summary or the new one, never half of one."""
     write_atomic(path, json.dumps(_clean(summary), indent=2) + "\n")
@@ -123,16 +134,19 @@ def run_plan(run: Plan, out_dir: Path, progress: bool | None = None) -> dict[str
     """Runs a checked plan, writing everything into ``out_dir``; returns the summary."""
     folder = claim(out_dir)
     try:
-        return _run_claimed(run, out_dir, progress)
+        return run_claimed(run, out_dir, progress)
     finally:
         folder.release()
 
 
-def _run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, Any]:
+def run_claimed(run: Plan, out_dir: Path, progress: bool | None,
+                shared_rows: SharedRows | None = None) -> dict[str, Any]:
+    """The run into its claimed folder: scenario.yaml, result.csv (its rows also in ``shared_rows``, when given:
+    ``Recorder``), summary.json, report.png."""
     scenario = run.scenario
     write_atomic(out_dir / "scenario.yaml", resolved_yaml(scenario))
     try:
-        recorder = Recorder(out_dir / "result.csv", run.record)
+        recorder = Recorder(out_dir / "result.csv", run.record, shared=shared_rows)
     except OSError as exc:
         raise UserError(f"{out_dir / 'result.csv'}: cannot write it: {exc.strerror or exc}") from None
     display = Progress(enabled=progress)
@@ -148,7 +162,14 @@ def _run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, A
         result = dataclasses.replace(result, status="failed" if result.status == "completed" else result.status,
                                      reason="; ".join(filter(None, [result.reason, "result.csv is incomplete: "
                                                                     + recorder.write_error])))
-    data = recorder.arrays()
+    return finish(run, out_dir, result, recorder.arrays(), master.initial_values, started)
+
+
+def finish(run: Plan, out_dir: Path, result: RunResult, data: dict[str, Any], initial_values: dict[str, Any],
+           started: float) -> dict[str, Any]:
+    """summary.json (the run's status, metrics, FMUs) and report.png of a run's rows ``data``."""
+    scenario = run.scenario
+    biped = biped_metrics.is_biped(run.plant.ports)
     summary: dict[str, Any] = {
         "status": result.status,
         "reason": result.reason,
@@ -175,7 +196,7 @@ def _run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, A
     vbar: float | None = None
     try:
         if biped:
-            vbar, prosthesis = biped_targets(run, master.initial_values)
+            vbar, prosthesis = biped_targets(run, initial_values)
             summary["metrics"] = biped_metrics.summarize(data, vbar, prosthesis)
             summary["step_table"] = biped_metrics.step_table(data)
         else:
@@ -229,9 +250,11 @@ def cleanup(run: Plan) -> None:
 
 
 def run_scenario(path: Path | str, out_dir: Path | str | None = None, sets: list[str] | None = None,
-                 controllers: list[str] | None = None, progress: bool | None = None) -> dict[str, Any]:
+                 controllers: list[str] | None = None, progress: bool | None = None,
+                 supervised: Any = None) -> dict[str, Any]:
     """Loads, checks and runs a scenario. User mistakes raise UserError, after writing a failed summary.json
-    into ``out_dir`` when one was given."""
+    into ``out_dir`` when one was given. ``supervised`` (``supervise.Limits``): the run goes in a watched child
+    process, so that an FMU that crashes or hangs fails the run instead of ending it (``supervise``)."""
     try:
         scenario = load(path, sets, controllers)
     except UserError as exc:
@@ -245,6 +268,10 @@ def run_scenario(path: Path | str, out_dir: Path | str | None = None, sets: list
         _failed_before_start(target, failure_summary(str(exc), scenario.name))
         raise
     try:
+        if supervised is not None:
+            from orchestrator.supervise import run_supervised
+
+            return run_supervised(checked, target, progress, supervised)
         return run_plan(checked, target, progress)
     finally:
         cleanup(checked)

@@ -143,15 +143,17 @@ def worker_setup() -> None:
 
 def run_variant(scenario: str, out: str, sets: list[str], controllers: list[str]) -> dict[str, Any]:
     """One variant in a worker process: run_scenario's summary (a UserError becomes a failed summary); after a
-    Ctrl-C, {"status": NOT_RUN}."""
+    Ctrl-C, {"status": NOT_RUN}. The run is supervised (``supervise``): an FMU that crashes or hangs fails the
+    variant with a reason that names it, and the worker goes on."""
     global _running
     from orchestrator.runner import failure_summary, run_scenario
+    from orchestrator.supervise import Limits
 
     if _stopping:
         return {"status": NOT_RUN}
     _running = True
     try:
-        return run_scenario(Path(scenario), Path(out), sets, controllers, progress=False)
+        return run_scenario(Path(scenario), Path(out), sets, controllers, progress=False, supervised=Limits())
     except UserError as exc:
         return failure_summary(str(exc))
     finally:

@@ -12,10 +12,12 @@ import pytest
 
 from conftest import test_fmu
 
+# the run in this process (the CLI's supervised run makes it in a forked child, which imports the same)
 PROBE = """
 import json, sys
-from orchestrator.cli import main
-code = main(sys.argv[1:])
+from orchestrator.runner import run_scenario
+sets = sys.argv[3:]
+code = 0 if run_scenario(sys.argv[1], sys.argv[2], sets, progress=False)["status"] == "completed" else 1
 print(json.dumps({"code": code, "loaded": sorted({m.split('.')[0] + '.' + m.split('.')[1] if '.' in m else m
                                                   for m in sys.modules if m.startswith(('scipy', 'matplotlib'))})}))
 """
@@ -28,7 +30,7 @@ def loaded_after_run(tmp_path: Path, sets: list[str]) -> list[str]:
                 "stop_time": 0.1}
     path = tmp_path / "scenario.yaml"
     path.write_text(json.dumps(scenario))
-    args = ["run", str(path), "--out", str(tmp_path / "out"), *(a for s in sets for a in ("--set", s))]
+    args = [str(path), str(tmp_path / "out"), *sets]
     done = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True, check=True)
     probe = json.loads(done.stdout.strip().splitlines()[-1])
     assert probe["code"] == 0, done.stdout + done.stderr

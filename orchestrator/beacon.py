@@ -1,0 +1,141 @@
+"""The beacon: which FMU and which FMI call the master is in, at which simulated time, in memory shared with the
+process that supervises the run (``orchestrator.supervise``).
+
+The struct is ``Beacon`` of ``beacon.h`` (declared there once; its ctypes side from the helpers' description).
+The C helpers mark every call they make (``fmicalls``, ``csloop``, ``cvode_callbacks``: set up by ``install``);
+FMPy's calls are marked by ``watch`` (every FMI function of an instance goes through its ``_call``), the direct
+calls from Python by ``enter``/``leave``. Beside the struct the page holds the instances: the component
+address and the instance name of each, so that the supervisor can name the FMU. Nothing is written when no
+beacon is installed (a run without a supervisor).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import mmap
+from ctypes import Structure, c_char, c_uint64
+from typing import Any
+
+
+# the FMI 2.0 functions by code; the first ones are the C helpers' (beacon.h's enum)
+FUNCTIONS = ("", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetEventIndicators",
+             "fmi2GetContinuousStates", "fmi2CompletedIntegratorStep", "fmi2GetNominalsOfContinuousStates",
+             "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+             "fmi2DoStep", "fmi2Instantiate", "fmi2FreeInstance", "fmi2SetupExperiment",
+             "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
+             "fmi2GetString", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+             "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+             "fmi2GetDirectionalDerivative", "fmi2EnterEventMode", "fmi2NewDiscreteStates",
+             "fmi2EnterContinuousTimeMode", "fmi2SetDebugLogging",
+             "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+             "fmi2GetStringStatus", "fmi2CancelStep", "fmi2SetRealInputDerivatives",
+             "fmi2GetRealOutputDerivatives", "fmi2GetTypesPlatform", "fmi2GetVersion")
+CODES = {name: code for code, name in enumerate(FUNCTIONS)}
+NAME_BYTES = 56
+MAX_INSTANCES = 32
+
+
+class Instance(Structure):
+    _fields_ = [("component", c_uint64), ("name", c_char * NAME_BYTES)]
+
+
+class Beacon:
+    """The shared page: the struct, then the instance table. Made before the run's process is forked."""
+
+    def __init__(self) -> None:
+        from orchestrator import batch
+
+        struct = batch.struct("Beacon")
+        self.memory = mmap.mmap(-1, mmap.PAGESIZE)  # anonymous and shared: the forked child writes, we read
+        self.state = struct.from_buffer(self.memory)
+        table = ctypes.sizeof(struct)
+        self.instances = (Instance * MAX_INSTANCES).from_buffer(self.memory, table)
+        self.count = ctypes.c_long.from_buffer(self.memory, table + ctypes.sizeof(self.instances))
+        self.address = ctypes.addressof(self.state)
+
+    def instance_name(self, component: int) -> str | None:
+        """The name of the instance with this component (0: the one being instantiated)."""
+        for entry in self.instances[:min(self.count.value, MAX_INSTANCES)]:
+            if entry.component == component:
+                return entry.name.decode(errors="replace")
+        return None
+
+    def where(self) -> tuple[str | None, str | None, float, bool]:
+        """(instance name, FMI function, simulated time, inside the call)."""
+        s = self.state
+        function = FUNCTIONS[s.function] if 0 < s.function < len(FUNCTIONS) else None
+        return self.instance_name(s.component or 0), function, s.time, bool(s.in_call)
+
+
+_installed: Beacon | None = None
+
+
+def install(beacon: Beacon) -> None:
+    """In the run's process: every helper writes to ``beacon`` from now on."""
+    global _installed
+    from orchestrator import batch, csloop, native
+
+    _installed = beacon
+    batch.module().set_beacon(beacon.address)
+    csloop._module.set_beacon(beacon.address)
+    native.library().orchestrator_set_beacon(ctypes.c_void_p(beacon.address))
+
+
+def installed() -> Beacon | None:
+    return _installed
+
+
+def register(name: str) -> int:
+    """An instance about to be instantiated: its slot (its component set by ``registered``)."""
+    b = _installed
+    if b is None:
+        return -1
+    slot = b.count.value
+    if slot < MAX_INSTANCES:
+        b.instances[slot].component = 0
+        b.instances[slot].name = name.encode()[:NAME_BYTES - 1]
+        b.count.value = slot + 1
+    return slot
+
+
+def registered(slot: int, component: int) -> None:
+    b = _installed
+    if b is not None and 0 <= slot < MAX_INSTANCES:
+        b.instances[slot].component = component
+
+
+def at(time: float) -> None:
+    """The simulated time of the communication point the master is at."""
+    b = _installed
+    if b is not None:
+        b.state.time = time
+
+
+def enter(component: int, function: str) -> None:
+    b = _installed
+    if b is not None:
+        s = b.state
+        s.component, s.function, s.in_call = component, CODES.get(function, 0), 1
+        s.seq += 1
+
+
+def leave() -> None:
+    b = _installed
+    if b is not None:
+        b.state.in_call = 0
+
+
+def watch(instance: Any) -> None:
+    """Marks every FMI call FMPy makes for ``instance`` (FMPy 0.3 calls each through ``instance._call``)."""
+    if _installed is None or not hasattr(instance, "_call"):
+        return
+    call = instance._call
+
+    def marked(name: str, *args: Any) -> Any:
+        enter(instance.component or 0, name)
+        try:
+            return call(name, *args)
+        finally:
+            leave()
+
+    instance._call = marked
