@@ -8,15 +8,19 @@ process, BEFORE and AFTER alternating (the order swapped every pair), so that a 
 falls on both; the result is the median and quartiles of the per-pair ratios AFTER / BEFORE of the master's
 wall time, besides each folder's minimum and median. Not part of ``make bench``: it answers "did this change
 make the run faster", which the machine's drift between runs minutes apart hides in two separate
-benches. ``--supervise-after``: the AFTER runs are supervised (``orchestrator.supervise``, as the CLI runs them)
-and every run is timed whole (the ``run_scenario`` call: loading, the fork, the master, the summary), so that
-the ratio with the same folder on both sides is the supervision's cost.
+benches. ``--supervise-after``: every run is a command, timed whole (``python -m orchestrator run``: start,
+loading, the master, the summary, the end), BEFORE's with ``--no-supervise`` and AFTER's supervised as the command
+line runs it (``orchestrator.supervise``), so that the ratio with the same folder on both sides is the
+supervision's cost.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -42,18 +46,32 @@ def run_pairs(folders: tuple[Path, Path], pairs: int, interface: str, sets: list
                                                   f"plant.fmu={folder / 'plant.fmu'}",
                                                   f"controllers.knee.fmu={folder / 'damping_knee.fmu'}", *sets])
              for folder in folders}
-    from orchestrator.supervise import Limits
-
     sides = {0: "before", 1: "after"}
     walls: dict[str, list[float]] = {side: [] for side in sides.values()}
     for k in range(pairs):
         for i in (0, 1) if k % 2 == 0 else (1, 0):
-            started = time.perf_counter()
-            summary = run_case(cases[folders[i]], supervised=Limits() if supervise_after and i == 1 else None)
+            if supervise_after:
+                walls[sides[i]].append(_command_wall(cases[folders[i]], supervised=i == 1))
+                continue
+            summary = run_case(cases[folders[i]])
             if summary["status"] != "completed":
                 raise SystemExit(f"compare: {folders[i]}: the run did not complete: {summary.get('reason')}")
-            walls[sides[i]].append(time.perf_counter() - started if supervise_after else summary["wall_time"])
+            walls[sides[i]].append(summary["wall_time"])
     return walls
+
+
+def _command_wall(case: Case, supervised: bool) -> float:
+    """The wall time of ``python -m orchestrator run`` of the case, as a whole command."""
+    with tempfile.TemporaryDirectory(prefix="bench_") as out:
+        command = [sys.executable, "-m", "orchestrator", "run", str(case.scenario), "--out", out, "--no-progress",
+                   *(a for s in case.sets for a in ("--set", s)), *(a for c in case.controllers for a in ("--controller", c)),
+                   *([] if supervised else ["--no-supervise"])]
+        started = time.perf_counter()
+        done = subprocess.run(command, capture_output=True, text=True)
+        wall = time.perf_counter() - started
+    if done.returncode != 0:
+        raise SystemExit(f"compare: {' '.join(command)}: {done.stdout}{done.stderr}")
+    return wall
 
 
 def main() -> None:

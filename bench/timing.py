@@ -20,16 +20,14 @@ def repeat(run: Callable[[], dict[str, Any]], repetitions: int) -> list[dict[str
     return [run() for _ in range(repetitions)]
 
 
-def run_case(case: Case, out_dir: Path | None = None, supervised: Any = None) -> dict[str, Any]:
-    """Runs a case through ``orchestrator.runner.run_scenario`` (``supervised``: its ``supervise.Limits``, the
-    run in a watched child process as the CLI makes it); returns its summary (wall_time is the master's:
+def run_case(case: Case, out_dir: Path | None = None) -> dict[str, Any]:
+    """Runs a case through ``orchestrator.runner.run_scenario``; returns its summary (wall_time is the master's:
     instantiation, initialization, the loop, recording and shutdown)."""
     from orchestrator.runner import run_scenario
 
     with tempfile.TemporaryDirectory(prefix="bench_") as tmp:
         target = out_dir if out_dir is not None else Path(tmp) / case.name
-        return run_scenario(case.scenario, target, list(case.sets), list(case.controllers), progress=False,
-                            supervised=supervised)
+        return run_scenario(case.scenario, target, list(case.sets), list(case.controllers), progress=False)
 
 
 def case_entry(case: Case, repetitions: int) -> dict[str, Any]:

@@ -4,17 +4,22 @@ process that supervises the run (``orchestrator.supervise``).
 The struct is ``Beacon`` of ``beacon.h`` (declared there once; its ctypes side from the helpers' description).
 The C helpers mark every call they make (``fmicalls``, ``csloop``, ``cvode_callbacks``: set up by ``install``);
 FMPy's calls are marked by ``watch`` (every FMI function of an instance goes through its ``_call``), the direct
-calls from Python by ``enter``/``leave``. Beside the struct the page holds the instances: the component
-address and the instance name of each, so that the supervisor can name the FMU. Nothing is written when no
-beacon is installed (a run without a supervisor).
+calls from Python by ``enter``/``leave``. Beside the struct the page holds the instances (the component
+address and the instance name of each, so that the supervisor can name the FMU), the run's results folder and
+a user mistake's message; ``rows_memory``, shared too, holds the run's rows (``recorder.SharedRows``). Nothing is
+written when no beacon is installed (a run without a supervisor). This module imports nothing heavy: the
+supervising parent of the command line uses it before numpy is loaded.
 """
 
 from __future__ import annotations
 
 import ctypes
 import mmap
-from ctypes import Structure, c_char, c_uint64
+from ctypes import Structure, c_char, c_long, c_uint64
+from pathlib import Path
 from typing import Any
+
+from orchestrator import cbuild, cstructs
 
 
 # the FMI 2.0 functions by code; the first ones are the C helpers' (beacon.h's enum)
@@ -33,25 +38,42 @@ FUNCTIONS = ("", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
 CODES = {name: code for code, name in enumerate(FUNCTIONS)}
 NAME_BYTES = 56
 MAX_INSTANCES = 32
+TEXT_BYTES = 4096
+ROWS_BYTES = (256 << 20, 32 << 20)  # the rows' shared memory: reserved, used as written; smaller if refused
 
 
 class Instance(Structure):
     _fields_ = [("component", c_uint64), ("name", c_char * NAME_BYTES)]
 
 
+def _beacon_struct() -> Any:
+    return cstructs.structures(cbuild.load("fmicalls").describe())["Beacon"]
+
+
 class Beacon:
-    """The shared page: the struct, then the instance table. Made before the run's process is forked."""
+    """The shared pages of one supervised run, made before its process is forked: the struct, the instance
+    table, the results folder, a message; and the memory for the rows."""
 
     def __init__(self) -> None:
-        from orchestrator import batch
-
-        struct = batch.struct("Beacon")
-        self.memory = mmap.mmap(-1, mmap.PAGESIZE)  # anonymous and shared: the forked child writes, we read
+        struct = _beacon_struct()
+        self.memory = mmap.mmap(-1, 4 * mmap.PAGESIZE + 2 * TEXT_BYTES)  # anonymous, shared after the fork
         self.state = struct.from_buffer(self.memory)
-        table = ctypes.sizeof(struct)
-        self.instances = (Instance * MAX_INSTANCES).from_buffer(self.memory, table)
-        self.count = ctypes.c_long.from_buffer(self.memory, table + ctypes.sizeof(self.instances))
+        offset = ctypes.sizeof(struct)
+        self.instances = (Instance * MAX_INSTANCES).from_buffer(self.memory, offset)
+        offset += ctypes.sizeof(self.instances)
+        self.count = c_long.from_buffer(self.memory, offset)
+        offset += ctypes.sizeof(c_long)
+        self.folder = (c_char * TEXT_BYTES).from_buffer(self.memory, offset)
+        self.message = (c_char * TEXT_BYTES).from_buffer(self.memory, offset + TEXT_BYTES)
         self.address = ctypes.addressof(self.state)
+        self.rows_memory = _reserve()
+
+    def results_folder(self) -> Path | None:
+        text = self.folder.value.decode(errors="replace")
+        return Path(text) if text else None
+
+    def set_text(self, field: Any, text: str) -> None:
+        field.value = text.encode(errors="replace")[:TEXT_BYTES - 1]
 
     def instance_name(self, component: int) -> str | None:
         """The name of the instance with this component (0: the one being instantiated)."""
@@ -67,6 +89,15 @@ class Beacon:
         return self.instance_name(s.component or 0), function, s.time, bool(s.in_call)
 
 
+def _reserve() -> mmap.mmap:
+    for size in ROWS_BYTES:
+        try:
+            return mmap.mmap(-1, size)
+        except OSError:
+            continue
+    return mmap.mmap(-1, mmap.PAGESIZE)
+
+
 _installed: Beacon | None = None
 
 
@@ -79,10 +110,23 @@ def install(beacon: Beacon) -> None:
     batch.module().set_beacon(beacon.address)
     csloop._module.set_beacon(beacon.address)
     native.library().orchestrator_set_beacon(ctypes.c_void_p(beacon.address))
+    batch.module().exit_at_once()  # an FMU's exit() is that exit, not what other libraries' handlers make of it
 
 
 def installed() -> Beacon | None:
     return _installed
+
+
+def results_folder(folder: Path) -> None:
+    """The run's results folder, for the supervisor (it finishes the run there should the process die)."""
+    if _installed is not None:
+        _installed.set_text(_installed.folder, str(folder.resolve()))
+
+
+def user_mistake(message: str) -> None:
+    """A user mistake that ended the supervised work, for the supervisor to raise."""
+    if _installed is not None:
+        _installed.set_text(_installed.message, message)
 
 
 def register(name: str) -> int:

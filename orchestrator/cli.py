@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import UserError
-from orchestrator.fmu import open_fmu
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -44,6 +43,8 @@ def _parser() -> argparse.ArgumentParser:
                      "fails naming the FMU and the call (0: no limit; default 10)")
     run.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                      help="the whole run's wall-time limit: killed and failed after it (default: none)")
+    run.add_argument("--no-supervise", dest="supervise", action="store_false",
+                     help="run in this process, unwatched (for a debugger): an FMU that crashes ends the command")
     sweep.add_argument("--vary", dest="axes", action="append", required=True, metavar="KEY=[V1,V2,...]",
                        help="a key as for --set and a YAML list of its values; several --vary: all combinations")
     sweep.add_argument("--out", type=Path, default=None,
@@ -65,20 +66,45 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run(args: argparse.Namespace) -> int:
-    from orchestrator.runner import run_scenario, terminate
-    from orchestrator.supervise import Limits
+def _run_supervised(args: argparse.Namespace) -> int:
+    """``run`` in a watched child process (``supervise``), forked before anything heavy is imported here."""
+    from orchestrator.supervise import Limits, recover, supervise
 
     if args.call_timeout < 0 or (args.timeout is not None and args.timeout <= 0):
         raise UserError(f"--call-timeout {args.call_timeout:g} / --timeout {args.timeout}: expected seconds > 0 "
                         "(--call-timeout 0: no limit)")
+
+    def work() -> int:  # in the child, which prints its own outcome
+        try:
+            return _run(args)
+        except UserError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+
+    ended = supervise(work, Limits(args.call_timeout or None, args.timeout))
+    if ended.why is None:
+        return ended.code if ended.code is not None else 1
+    summary = recover(ended)
+    if summary is None:
+        print(f"failed: {ended.why}")
+        return 1
+    _print_summary(summary, ended.page.results_folder())
+    return 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    from orchestrator.runner import run_scenario, terminate
+
     previous = signal.signal(signal.SIGTERM, terminate)
     try:
-        summary = run_scenario(args.scenario, args.out, args.sets, args.controllers, args.progress,
-                               Limits(args.call_timeout or None, args.timeout))
+        summary = run_scenario(args.scenario, args.out, args.sets, args.controllers, args.progress)
     finally:
         signal.signal(signal.SIGTERM, previous)
-    out = args.out if args.out is not None else Path("results") / summary["scenario"]
+    return _print_summary(summary, args.out)
+
+
+def _print_summary(summary: dict[str, Any], out: Path | None) -> int:
+    out = out if out is not None else Path("results") / summary["scenario"]
     line = (f"{summary['status']}: {summary['scenario']} to t = {summary['end_time']:.3f} s in "
             f"{summary['wall_time']:.2f} s wall ({summary['realtime_factor']}x real time); results in {out}")
     print(line)
@@ -193,6 +219,8 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
+    from orchestrator.fmu import open_fmu
+
     fmu = open_fmu(args.fmu)
     try:
         d = fmu.description
@@ -229,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "run":
-            return _run(args)
+            return _run_supervised(args) if args.supervise else _run(args)
         if args.command == "sweep":
             return _sweep(args)
         if args.command == "validate":

@@ -180,22 +180,23 @@ class Recorder:
 
 
 class SharedRows:
-    """Memory for a run's rows that a forked child fills and its parent reads: the count of blocks started and
-    their rows each (in ``HEADER`` bytes), then the blocks. Made before the fork; ``rows`` in the parent."""
+    """A run's rows in memory shared with the process that supervises it (``beacon.Beacon.rows_memory``): the
+    count of blocks started, their rows each and the row width (in ``HEADER`` bytes), then the blocks."""
 
     HEADER = 64
 
-    def __init__(self, capacity_rows: int, width: int) -> None:
+    def __init__(self, memory: mmap.mmap, width: int) -> None:
+        self.memory = memory
         self.width = width
-        self.memory = mmap.mmap(-1, self.HEADER + 8 * max(capacity_rows, 1) * width)  # anonymous, shared
-        self.meta = np.frombuffer(self.memory, dtype=np.int64, count=2)  # blocks started, rows per block
+        self.meta = np.frombuffer(memory, dtype=np.int64, count=3)  # blocks started, rows per block, width
+        self.meta[:] = (0, 0, width)
 
     def next_block(self, rows: int, width: int) -> np.ndarray | None:
         """The next block of ``rows`` rows (time NaN: none recorded yet), or None when it would not fit."""
         k = int(self.meta[0])
         size = 8 * rows * width
         offset = self.HEADER + k * size
-        if width != self.width or offset + size > len(self.memory):
+        if width != self.width or (k and rows != self.meta[1]) or offset + size > len(self.memory):
             return None
         block = np.frombuffer(self.memory, dtype=np.float64, count=rows * width, offset=offset).reshape(rows, width)
         block[:, 0] = math.nan
@@ -203,11 +204,14 @@ class SharedRows:
         self.meta[0] = k + 1
         return block
 
-    def rows(self) -> np.ndarray:
-        """Every row recorded in the blocks started."""
-        count = int(self.meta[0]) * int(self.meta[1]) * self.width
-        values = np.frombuffer(self.memory, dtype=np.float64, count=count, offset=self.HEADER)
-        rows = values.reshape(-1, self.width)
+    @staticmethod
+    def read(memory: mmap.mmap, width: int) -> np.ndarray:
+        """Every row recorded in ``memory`` by a run with rows of ``width`` values (none if it wrote others)."""
+        started, per_block, written_width = (int(v) for v in np.frombuffer(memory, dtype=np.int64, count=3))
+        if written_width != width or started == 0:
+            return np.zeros((0, width))
+        values = np.frombuffer(memory, dtype=np.float64, count=started * per_block * width, offset=SharedRows.HEADER)
+        rows = values.reshape(-1, width)
         return rows[~np.isnan(rows[:, 0])].copy()
 
 

@@ -11,7 +11,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from orchestrator import biped_metrics, metrics
+from orchestrator import beacon, biped_metrics, metrics
 from orchestrator.errors import FmuError, ScenarioError, Terminated, UserError
 from orchestrator.fmu import FmuFile, open_fmu
 from orchestrator.master import Master, RunResult
@@ -139,14 +139,17 @@ def run_plan(run: Plan, out_dir: Path, progress: bool | None = None) -> dict[str
         folder.release()
 
 
-def run_claimed(run: Plan, out_dir: Path, progress: bool | None,
-                shared_rows: SharedRows | None = None) -> dict[str, Any]:
-    """The run into its claimed folder: scenario.yaml, result.csv (its rows also in ``shared_rows``, when given:
-    ``Recorder``), summary.json, report.png."""
+def run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, Any]:
+    """The run into its claimed folder: scenario.yaml, result.csv, summary.json, report.png. Supervised
+    (``supervise``), the rows also go to the supervisor's shared memory, and it learns the folder."""
     scenario = run.scenario
     write_atomic(out_dir / "scenario.yaml", resolved_yaml(scenario))
+    page = beacon.installed()
+    if page is not None:
+        beacon.results_folder(out_dir)
+    shared = SharedRows(page.rows_memory, len(run.record) + 1) if page is not None else None
     try:
-        recorder = Recorder(out_dir / "result.csv", run.record, shared=shared_rows)
+        recorder = Recorder(out_dir / "result.csv", run.record, shared=shared)
     except OSError as exc:
         raise UserError(f"{out_dir / 'result.csv'}: cannot write it: {exc.strerror or exc}") from None
     display = Progress(enabled=progress)
@@ -269,9 +272,9 @@ def run_scenario(path: Path | str, out_dir: Path | str | None = None, sets: list
         raise
     try:
         if supervised is not None:
-            from orchestrator.supervise import run_supervised
+            from orchestrator.supervise import run_watched
 
-            return run_supervised(checked, target, progress, supervised)
+            return run_watched(lambda: run_plan(checked, target, progress), target, supervised)
         return run_plan(checked, target, progress)
     finally:
         cleanup(checked)

@@ -1,26 +1,27 @@
 """A run in a child process under watch: an FMU that crashes, aborts, calls exit() or hangs ends that process,
 not the run's results.
 
-The run's process forks; the child runs the master as an unsupervised run would (its rows also in memory shared
-with the parent, ``recorder.SharedRows``; every FMI call marked in a shared beacon, ``beacon``). The parent waits for it and watches:
+``supervise(work)`` forks; the child does ``work`` (a run, as an unsupervised one would do it, with every FMI
+call marked in the shared ``beacon`` and its rows also in the shared memory beside it, ``recorder.SharedRows``),
+the parent waits and watches:
 
-- the child ends normally: its summary is the run's;
+- the child ends by itself: its exit code is the answer;
 - it dies (a signal, or an exit the run did not make), it is inside one FMI call for longer than
   ``call_timeout`` (killed), the run exceeds ``timeout`` (killed), or the parent gets SIGTERM or SIGINT and the
-  child has not ended its run itself ``GRACE`` seconds after being passed the signal (killed): the parent
-  writes result.csv again from the shared rows (every whole row up to the last communication point reached) and
-  a failed summary.json whose reason names the FMU, the FMI call and the simulated time, with the metrics and
-  report.png of those rows.
+  child has not ended its run itself ``GRACE`` seconds after being passed the signal (killed): ``recover`` then
+  writes result.csv again from the shared rows (every whole row up to the last communication point reached),
+  and a failed summary.json whose reason names the FMU, the FMI call and the simulated time, with the metrics
+  and report.png of those rows, from the run's own scenario.yaml.
 
-A SIGKILL of the parent kills the child with it (Linux' parent-death signal); what is in the folder then is
-result.csv up to its last written block (``flush_seconds`` of wall time at most), scenario.yaml and no
-summary.json.
+The command line forks before it imports anything heavy (``cli``): the child then owns every page it writes,
+and the watching parent stays small. A SIGKILL of the parent kills the child with it (Linux' parent-death
+signal); what is in the results folder then is scenario.yaml, result.csv up to its last written block
+(``flush_seconds`` of wall time at most) and no summary.json.
 """
 
 from __future__ import annotations
 
 import ctypes
-import gc
 import os
 import select
 import signal
@@ -28,14 +29,13 @@ import sys
 import threading
 import time as wallclock
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from orchestrator import batch, beacon, recorder, runner
-from orchestrator.master import RunResult
-from orchestrator.results_folder import claim
-from orchestrator.wiring import Plan
+from orchestrator import beacon
+from orchestrator.errors import UserError
 
 CALL_TIMEOUT = 10.0  # s: an FMI call that has not returned by then hangs (the default of --call-timeout)
 GRACE = 5.0  # s: how long a child passed SIGTERM or SIGINT may take to end its run itself
@@ -49,38 +49,37 @@ class Limits:
     timeout: float | None = None  # the whole run's wall time; None: no limit
 
 
-def run_supervised(run: Plan, out_dir: Path, progress: bool | None, limits: Limits) -> dict[str, Any]:
-    """Runs a checked plan in a watched child process, into ``out_dir``; returns the summary."""
-    folder = claim(out_dir)
+@dataclass
+class Ended:
+    """How a supervised child ended: by itself (``code``), or not (``why``, for ``recover``)."""
+
+    code: int | None
+    why: str | None
+    page: beacon.Beacon
+    started: float
+
+
+def supervise(work: Callable[[], int], limits: Limits) -> Ended:
+    """Runs ``work()`` (which returns an exit code) in a watched child process."""
+    page = beacon.Beacon()
+    started = wallclock.perf_counter()
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    done_read, done_write = os.pipe()  # the child's end: a byte when its work ended, EOF when it is gone
+    pid = os.fork()
+    if pid == 0:
+        os.close(done_read)
+        _child(work, page, done_write)
+    os.close(done_write)
     try:
-        page = beacon.Beacon()
-        # room for a row per communication point and a quarter more (event rows); more go to private memory
-        rows = recorder.SharedRows(run.n_steps + 1 + run.n_steps // 4 + 1024, len(run.record) + 1)
-        started = wallclock.perf_counter()
-        for stream in (sys.stdout, sys.stderr):
-            stream.flush()
-        gc.freeze()  # the collector leaves the objects of now alone in the child: fewer pages copied on write
-        done_read, done_write = os.pipe()  # the child's end: a byte when its run ended, EOF when it is gone
-        pid = os.fork()
-        gc.unfreeze()
-        if pid == 0:
-            os.close(done_read)
-            _child(run, out_dir, progress, page, rows, done_write)
-        os.close(done_write)
-        try:
-            why = _watch(pid, done_read, page, limits, started)
-        finally:
-            os.close(done_read)
-        if why is None:
-            return runner.read_summary(out_dir / "summary.json")
-        return _recover(run, out_dir, rows, why, started)
+        code, why = _watch(pid, done_read, page, limits, started)
     finally:
-        folder.release()
+        os.close(done_read)
+    return Ended(code, why, page, started)
 
 
-def _child(run: Plan, out_dir: Path, progress: bool | None, page: beacon.Beacon, rows: recorder.SharedRows,
-           done: int) -> None:
-    """The run, in the child; never returns."""
+def _child(work: Callable[[], int], page: beacon.Beacon, done: int) -> None:
+    """``work`` in the child; never returns."""
     code = 70
     try:
         try:
@@ -88,13 +87,12 @@ def _child(run: Plan, out_dir: Path, progress: bool | None, page: beacon.Beacon,
         except (AttributeError, OSError):
             pass
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        signal.signal(signal.SIGTERM, runner.terminate)
         beacon.install(page)
-        batch.module().exit_at_once()  # an FMU's exit() is that exit, not what other libraries' handlers make of it
-        runner.run_claimed(run, out_dir, progress, rows)
+        code = work()
         page.state.finished = 1
-        code = 0
-        os.write(done, b"1")
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+        os.write(done, bytes([code & 0xFF]))
     except BaseException:
         traceback.print_exc()
     finally:
@@ -121,8 +119,8 @@ class _Signals:
             signal.signal(s, handler)
 
 
-def _watch(pid: int, done: int, page: beacon.Beacon, limits: Limits, started: float) -> str | None:
-    """Waits for the child; None when it ended its run itself, else why the parent has to finish it."""
+def _watch(pid: int, done: int, page: beacon.Beacon, limits: Limits, started: float) -> tuple[int | None, str | None]:
+    """Waits for the child: (its exit code, None) when it ended by itself, else (None, why)."""
     signals = _Signals()
     seen_seq, seen_at = -1, wallclock.monotonic()
     killed: str | None = None
@@ -130,19 +128,20 @@ def _watch(pid: int, done: int, page: beacon.Beacon, limits: Limits, started: fl
     try:
         while True:
             if select.select([done], [], [], POLL)[0]:
-                if page.state.finished and killed is None:  # its process ends on its own: reaped meanwhile
+                answer = os.read(done, 1)
+                if answer and killed is None:  # its process ends on its own: reaped meanwhile
                     threading.Thread(target=os.waitpid, args=(pid, 0), daemon=True).start()
-                    return None
-                if not os.read(done, 1):  # the child is gone
-                    status = os.waitpid(pid, 0)[1]
-                    break
+                    return answer[0], None
+                status = os.waitpid(pid, 0)[1]  # the child is gone
+                break
             now = wallclock.monotonic()
             if killed is not None:
                 continue
             state = page.state
             if signals.received is not None and passed_at is None:
                 passed_at = now
-                os.kill(pid, signal.SIGTERM if signals.received == signal.SIGTERM else signal.SIGINT)
+                if signals.received == signal.SIGTERM:  # Ctrl-C reached the child already, from the terminal
+                    os.kill(pid, signal.SIGTERM)
             if passed_at is not None and now - passed_at > GRACE:
                 killed = (f"terminated ({signal.Signals(signals.received).name}), and the run did not end within "  # type: ignore[arg-type]
                           f"{GRACE:g} s (killed)")
@@ -156,7 +155,7 @@ def _watch(pid: int, done: int, page: beacon.Beacon, limits: Limits, started: fl
                 os.kill(pid, signal.SIGKILL)
     finally:
         signals.restore()
-    return _reason(page, status, killed)
+    return None, _reason(page, status, killed)
 
 
 def _reason(page: beacon.Beacon, status: int, killed: str | None) -> str:
@@ -179,14 +178,60 @@ def _reason(page: beacon.Beacon, status: int, killed: str | None) -> str:
     return f"the run's process {what} {at}, outside an FMI call"
 
 
-def _recover(run: Plan, out_dir: Path, shared: recorder.SharedRows, why: str, started: float) -> dict[str, Any]:
-    """result.csv of every whole row the child recorded, and the failed summary and report of those rows."""
-    rows = shared.rows()
-    recorder.write_csv(out_dir / "result.csv", run.record, rows)
-    names = ["time", *run.record]
-    data = {name: rows[:, i].copy() for i, name in enumerate(names)}
-    t0 = run.scenario.start_time
-    end = float(rows[-1, 0]) if len(rows) else t0
-    result = RunResult("failed", why, end, None, wallclock.perf_counter() - started, [],
-                       int(round((end - t0) / run.base_step)))
-    return runner.finish(run, out_dir, result, data, {}, started)
+def recover(ended: Ended) -> dict[str, Any] | None:
+    """After a child that did not end by itself: result.csv of every whole row it recorded, and the failed
+    summary.json and report.png of those rows, in its results folder (from the folder's scenario.yaml); the
+    summary, or None when the run had not reached its folder."""
+    from orchestrator import recorder, runner
+    from orchestrator.master import RunResult
+    from orchestrator.results_folder import claim
+    from orchestrator.scenario import load
+
+    assert ended.why is not None
+    out_dir = ended.page.results_folder()
+    if out_dir is None or not (out_dir / "scenario.yaml").is_file():
+        return None
+    folder = claim(out_dir, files=())  # the child's lock went with it
+    try:
+        run = runner.prepare(load(out_dir / "scenario.yaml"))
+        try:
+            rows = recorder.SharedRows.read(ended.page.rows_memory, len(run.record) + 1)
+            recorder.write_csv(out_dir / "result.csv", run.record, rows)
+            data = {name: rows[:, i].copy() for i, name in enumerate(["time", *run.record])}
+            t0 = run.scenario.start_time
+            end = float(rows[-1, 0]) if len(rows) else t0
+            result = RunResult("failed", ended.why, end, None, wallclock.perf_counter() - ended.started, [],
+                               int(round((end - t0) / run.base_step)))
+            return runner.finish(run, out_dir, result, data, {}, ended.started)
+        finally:
+            runner.cleanup(run)
+    finally:
+        folder.release()
+
+
+def guarded(work: Callable[[], int]) -> Callable[[], int]:
+    """``work`` whose user mistake (``UserError``) becomes exit code 2, its message kept for the parent."""
+
+    def run() -> int:
+        try:
+            return work()
+        except UserError as exc:
+            beacon.user_mistake(str(exc))
+            return 2
+
+    return run
+
+
+def run_watched(run: Callable[[], Any], out_dir: Path, limits: Limits) -> dict[str, Any]:
+    """``run()`` (a run into ``out_dir``, writing its summary.json there) in a watched child; its summary. A
+    user mistake in the child raises here."""
+    from orchestrator.runner import failure_summary, read_summary
+
+    ended = supervise(guarded(lambda: (run(), 0)[1]), limits)
+    if ended.why is None:
+        if ended.code == 2:
+            raise UserError(ended.page.message.value.decode(errors="replace"))
+        if ended.code == 0:
+            return read_summary(out_dir / "summary.json")
+        return failure_summary(f"the run's process failed (exit status {ended.code})")
+    return recover(ended) or failure_summary(ended.why)

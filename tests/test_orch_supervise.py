@@ -128,3 +128,21 @@ def test_bad_time_limits_are_one_line(tmp_path: Path) -> None:
                                 cwd=ROOT, capture_output=True, text=True)
         assert result.returncode == 2 and "expected seconds > 0" in result.stderr
         assert "Traceback" not in result.stderr
+
+
+def test_the_command_line_names_a_crash_and_keeps_the_rows(crashing: Path, tmp_path: Path) -> None:
+    """The CLI's own supervision (it forks before its heavy imports), against the same run unwatched."""
+    healthy = run_scenario(crashing, tmp_path / "healthy", ["controllers.ctrl.parameters.crash_mode=0"],
+                           progress=False)
+    assert healthy["status"] == "completed"
+    args = [str(crashing), "--set", "controllers.ctrl.parameters.crash_mode=1"]
+    watched = subprocess.run([sys.executable, "-m", "orchestrator", "run", *args, "--out", str(tmp_path / "bad")],
+                             cwd=ROOT, capture_output=True, text=True)
+    reason = f"ctrl: fmi2DoStep crashed (SIGSEGV) at t = {CRASH_TIME:.3f} s"
+    assert watched.returncode == 1 and f"reason: {reason}" in watched.stdout
+    assert json.loads((tmp_path / "bad" / "summary.json").read_text())["reason"] == reason
+    assert (tmp_path / "bad" / "result.csv").read_text().splitlines() == \
+        _rows_before(tmp_path / "healthy" / "result.csv", CRASH_TIME)
+    unwatched = subprocess.run([sys.executable, "-m", "orchestrator", "run", *args, "--out", str(tmp_path / "raw"),
+                                "--no-supervise"], cwd=ROOT, capture_output=True, text=True)
+    assert unwatched.returncode == -signal.SIGSEGV  # what the supervision is for
