@@ -28,7 +28,7 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrator import batch, cbuild, cstructs, intent
 from orchestrator.fmi import _GET_SET, kind_of
-from orchestrator.sensors import Affine, Delay, Filter, Noise, Quantize, Saturate, SampleHold
+from orchestrator.sensors import NotInC
 
 if TYPE_CHECKING:
     from orchestrator.master import Master
@@ -36,7 +36,6 @@ if TYPE_CHECKING:
 END, FELL, BLOCK, PROGRESS, FAILED, DISCARD = range(6)
 LIST_READ, LIST_REREAD, LIST_SET, LIST_STEP = -1, -2, -3, -4
 SET_TYPES = ("Real", "Integer", "Boolean")
-STAGE_KINDS = {SampleHold: 1, Quantize: 2, Noise: 3, Affine: 4, Saturate: 5, Delay: 6, Filter: 7}
 # what C's timing (``CsLoop.timing``) adds up, in the order of its seconds
 TIMES = ("plant_io", "sensor_stage", "controller_steps", "controller_io", "recording", "plant_cs_doStep")
 
@@ -73,7 +72,7 @@ class CsLoop:
         self.master = master
         self.module = module
         self._keep: list[Any] = []  # every buffer and table the program points to
-        self._noise: list[tuple[Stage, Noise]] = []
+        self._then: list[Any] = []  # the stages' steps once the C loop is sure to run
         plan, scenario = master.plan, master.scenario
         plant = master.plant
         p = self.program = Program()
@@ -108,10 +107,9 @@ class CsLoop:
             raise Unsupported("the plant's doStep through FMPy")
         p.step_call, p.step = self._table(step_calls), plant._step.ctypes.data
         self._changes = 0
-        # last, when nothing can be refused any more: a noise stage's normal samples, one per step, drawn now
-        # (the numbers its generator gives one at a time to the Python stage)
-        for target, stage in self._noise:
-            target.data = self._array(stage.rng.standard_normal(max(plan.n_steps, 1)))
+        # last, when nothing can be refused any more (a noise stage's normal samples, one per step, drawn now)
+        for then in self._then:
+            then(plan.n_steps)
 
     # ---- the program ------------------------------------------------------------------------------------
     def _table(self, calls: batch.CallList) -> int:
@@ -124,39 +122,15 @@ class CsLoop:
         return int(array.ctypes.data) if array.size else 0
 
     def _stage(self, target: Stage, stage: Any) -> None:
-        kind = STAGE_KINDS.get(type(stage))
-        if kind is None:
-            raise Unsupported(f"the sensor stage {type(stage).__name__}")
-        target.kind = kind
-        if isinstance(stage, SampleHold):
-            target.every, target.count, target.held = stage.every, stage.count, _number(stage.held)
-        elif isinstance(stage, Quantize):
-            target.a = stage.lsb
-        elif isinstance(stage, Noise):
-            target.a, target.b = stage.mean, stage.std
-            self._noise.append((target, stage))
-        elif isinstance(stage, Affine):
-            target.a, target.b = stage.gain, stage.offset
-        elif isinstance(stage, Saturate):
-            target.a, target.b = stage.low, stage.high
-        elif isinstance(stage, Delay):
-            if stage.buffer:
-                raise Unsupported("a delay stage that has samples already")
-            target.size = stage.samples
-            target.data = self._array([0.0] * stage.samples)
-        elif isinstance(stage, Filter):
-            b, a = np.asarray(stage.b, dtype=np.float64), np.asarray(stage.a, dtype=np.float64)
-            if stage.z is not None or a[0] != 1.0:
-                raise Unsupported("a filter that has samples already, or is not normalized")
-            initial = stage.sps.lfilter_zi(b, a) if len(a) > 1 else np.zeros(0)
-            size = max(len(a), len(b))  # lfilter pads the shorter with zeros
-            if len(initial) != size - 1:
-                raise Unsupported("a filter without an initial state for each delay")
-            b, a = np.pad(b, (0, size - len(b))), np.pad(a, (0, size - len(a)))
-            target.size = len(a) - 1
-            target.data = self._array([0.0] * target.size)
-            target.b_coef, target.a_coef, target.initial = self._array(b), self._array(a), self._array(initial)
-            target.steady = int(stage.initial == "steady")
+        if not stage.C_KIND:
+            raise Unsupported(f"the sensor stage {stage.kind or type(stage).__name__}, which has no C implementation")
+        target.kind = stage.C_KIND
+        try:
+            then = stage.to_c(target, self._array)
+        except NotInC as exc:
+            raise Unsupported(str(exc)) from None
+        if then is not None:
+            self._then.append(then)
 
     def _controllers(self, master: Master, chain_index: dict[int, int]) -> None:
         controllers = master._controller_list
@@ -332,7 +306,8 @@ def build(master: Master) -> CsLoop | None:
     """The C loop for this run, or None (the Python loop runs)."""
     try:
         loop = CsLoop(master, _module)
-    except Unsupported:
+    except Unsupported as exc:
+        master.loop_note = f"the Co-Simulation loop ran in Python, not in C (slower): {exc}"
         return None
     if _timed is not None:
         loop.timing = True

@@ -135,6 +135,7 @@ class Master:
         self.read_after_initialization = [n for n in read_after_initialization if n in plan.plant.ports]
         self.initial_values: dict[str, Any] = {}
         self.recorder = recorder
+        self.loop_note: str | None = None  # why a Co-Simulation plant's loop did not run in C
         self.progress = progress
         self.scenario = plan.scenario
         self.plant: MePlant | CsPlant | None = None

@@ -165,11 +165,12 @@ def run_claimed(run: Plan, out_dir: Path, progress: bool | None) -> dict[str, An
         result = dataclasses.replace(result, status="failed" if result.status == "completed" else result.status,
                                      reason="; ".join(filter(None, [result.reason, "result.csv is incomplete: "
                                                                     + recorder.write_error])))
-    return finish(run, out_dir, result, recorder.arrays(), master.initial_values, started)
+    return finish(run, out_dir, result, recorder.arrays(), master.initial_values, started,
+                  [master.loop_note] if master.loop_note else [])
 
 
 def finish(run: Plan, out_dir: Path, result: RunResult, data: dict[str, Any], initial_values: dict[str, Any],
-           started: float) -> dict[str, Any]:
+           started: float, notes: list[str] | None = None) -> dict[str, Any]:
     """summary.json (the run's status, metrics, FMUs) and report.png of a run's rows ``data``."""
     scenario = run.scenario
     biped = biped_metrics.is_biped(run.plant.ports)
@@ -192,7 +193,7 @@ def finish(run: Plan, out_dir: Path, result: RunResult, data: dict[str, Any], in
         "fmus": {PLANT: _fmu_entry(run.plant, scenario.plant_interface),
                  **{name: {**_fmu_entry(c.fmu, "co_simulation"), "step": c.step,
                            "actuation_delay_steps": c.actuation_delay, "output_timing": c.output_timing} for name, c in run.controllers.items()}},
-        "warnings": run.warnings,
+        "warnings": [*run.warnings, *(notes or [])],
         "host": {"python": platform.python_version(), "machine": platform.machine()},
         "metrics": {},
     }

@@ -60,7 +60,7 @@ def _positive_int(value: Value) -> bool:
     return _non_negative_int(value) and value > 0
 
 
-def _whole_in(low: int, high: int) -> Callable[[Value], bool]:
+def whole_in(low: int, high: int) -> Callable[[Value], bool]:
     return lambda v: isinstance(v, int) and not isinstance(v, bool) and low <= v <= high
 
 
@@ -72,7 +72,7 @@ def _scalar(value: Value) -> bool:
     return isinstance(value, (bool, int, float, str))
 
 
-def _leaf(check: Callable[[Value], bool], expected: str, convert: Callable[[Value], Value] | None = None) -> tuple:
+def leaf(check: Callable[[Value], bool], expected: str, convert: Callable[[Value], Value] | None = None) -> tuple:
     return ("leaf", check, expected, convert)
 
 
@@ -80,15 +80,15 @@ def _one_of(*choices: str) -> tuple:
     return ("leaf", lambda v: v in choices, "one of " + ", ".join(choices), None)
 
 
-NUMBER = _leaf(_is_number, "a number", float)
-POSITIVE = _leaf(_positive, "a positive number", float)
-COUNT = _leaf(_non_negative_int, "a whole number >= 0")
-POSITIVE_INT = _leaf(_positive_int, "a whole number > 0")
-STRING = _leaf(_string, "a non-empty string")
-BOOL = _leaf(lambda v: isinstance(v, bool), "true or false")
-SCALAR = _leaf(_scalar, "a number, true/false or a string (a number may carry a unit: '15 deg')")
-OPTIONAL_POSITIVE = _leaf(lambda v: v is None or _positive(v), "a positive number or null", float)
-TIME = _leaf(lambda v: _is_number(v) and v >= 0, "a time >= 0 in s", float)
+NUMBER = leaf(_is_number, "a number", float)
+POSITIVE = leaf(_positive, "a positive number", float)
+COUNT = leaf(_non_negative_int, "a whole number >= 0")
+POSITIVE_INT = leaf(_positive_int, "a whole number > 0")
+STRING = leaf(_string, "a non-empty string")
+BOOL = leaf(lambda v: isinstance(v, bool), "true or false")
+SCALAR = leaf(_scalar, "a number, true/false or a string (a number may carry a unit: '15 deg')")
+OPTIONAL_POSITIVE = leaf(lambda v: v is None or _positive(v), "a positive number or null", float)
+TIME = leaf(lambda v: _is_number(v) and v >= 0, "a time >= 0 in s", float)
 
 # Limits on what a scenario may ask for: beyond them a run would not end in any useful time, or a buffer would not
 # fit in memory (every limit is a ScenarioError naming the key, before anything runs).
@@ -102,22 +102,8 @@ MAX_NAME_LENGTH = 128
 
 PARAMETERS = ("map", SCALAR)
 
-SENSOR_STAGES: dict[str, dict[str, tuple]] = {
-    "sample_hold": {"period": (POSITIVE, True, None)},
-    "quantize": {"counts_per_rev": (POSITIVE_INT, False, None), "lsb": (POSITIVE, False, None)},
-    "noise": {"std": (_leaf(lambda v: _is_number(v) and v >= 0, "a number >= 0", float), True, None),
-              "mean": (NUMBER, False, 0.0)},
-    "bias": {"value": (NUMBER, True, None)},
-    "gain": {"gain": (NUMBER, False, 1.0), "offset": (NUMBER, False, 0.0)},
-    "saturate": {"min": (NUMBER, False, None), "max": (NUMBER, False, None)},
-    "lowpass": {"cutoff_hz": (POSITIVE, True, None), "initial": (_one_of("steady", "zero"), False, "steady")},
-    "butterworth": {"cutoff_hz": (POSITIVE, True, None),
-                    "order": (_leaf(_whole_in(1, MAX_BUTTERWORTH_ORDER), f"a whole number from 1 to "
-                                    f"{MAX_BUTTERWORTH_ORDER}"), False, 2),
-                    "initial": (_one_of("steady", "zero"), False, "steady")},
-    "delay": {"samples": (_leaf(_whole_in(0, MAX_DELAY_SAMPLES), f"a whole number of samples from 0 to "
-                                 f"{MAX_DELAY_SAMPLES}"), True, None)},
-}
+NON_NEGATIVE = leaf(lambda v: _is_number(v) and v >= 0, "a number >= 0", float)
+ONE_OF_INITIAL = _one_of("steady", "zero")  # a filter's initial state
 
 INTENT_ITEM: tuple = ("record", {
     "at": (TIME, False, None),
@@ -135,7 +121,7 @@ CONTROLLER: tuple = ("record", {
     "fmu": (STRING, True, None),
     "step": (OPTIONAL_POSITIVE, False, None),
     "parameters": (PARAMETERS, False, {}),
-    "actuation_delay": (_leaf(_whole_in(0, MAX_ACTUATION_DELAY), f"a whole number of controller steps from 0 to "
+    "actuation_delay": (leaf(whole_in(0, MAX_ACTUATION_DELAY), f"a whole number of controller steps from 0 to "
                               f"{MAX_ACTUATION_DELAY}"), False, 0),
     "output_timing": (_one_of(*ALGORITHMS), False, None),  # default: the scenario's algorithm
 })
@@ -165,7 +151,7 @@ ORBIT: tuple = ("record", {
 
 SCHEMA: tuple = ("record", {
     "name": (STRING, False, None),
-    "description": (_leaf(lambda v: isinstance(v, str), "a string"), False, ""),
+    "description": (leaf(lambda v: isinstance(v, str), "a string"), False, ""),
     "plant": (("record", {
         "fmu": (STRING, True, None),
         "interface": (_one_of("model_exchange", "co_simulation"), False, "model_exchange"),
@@ -200,18 +186,17 @@ SCHEMA: tuple = ("record", {
 def _check_stage(file: str, key: str, raw: Value) -> dict[str, Value]:
     if not isinstance(raw, dict):
         raise ScenarioError(file, key, f"got {raw!r}", "a mapping with a 'type' key")
+    from orchestrator.sensors import STAGES  # the stages' keys are theirs (sensors imports this module)
+
     kind = raw.get("type")
-    if kind not in SENSOR_STAGES:
+    if kind not in STAGES:
         raise ScenarioError(file, f"{key}.type", f"unknown sensor stage {kind!r}",
-                            "one of " + ", ".join(SENSOR_STAGES), suggest(str(kind), SENSOR_STAGES))
-    fields = SENSOR_STAGES[kind]
+                            "one of " + ", ".join(STAGES), suggest(str(kind), STAGES))
     rest = {k: v for k, v in raw.items() if k != "type"}
-    stage = {"type": kind, **_check_record(file, key, rest, fields)}
-    if kind == "quantize" and (stage["counts_per_rev"] is None) == (stage["lsb"] is None):
-        raise ScenarioError(file, key, "quantize needs exactly one of counts_per_rev and lsb",
-                            "counts_per_rev: 4096 or lsb: 0.001")
-    if kind == "saturate" and stage["min"] is not None and stage["max"] is not None and stage["min"] > stage["max"]:
-        raise ScenarioError(file, key, "min is larger than max", "min <= max")
+    stage = {"type": kind, **_check_record(file, key, rest, STAGES[kind].fields)}
+    problem = STAGES[kind].problem(stage)
+    if problem is not None:
+        raise ScenarioError(file, key, *problem)
     return stage
 
 

@@ -110,3 +110,52 @@ def test_stage_order_matters() -> None:
 def test_cutoff_above_nyquist_rejected() -> None:
     with pytest.raises(ValueError, match="Nyquist"):
         SensorChain("s", [{"type": "butterworth", "cutoff_hz": 150.0}], H, 0)
+
+
+def test_a_new_kind_of_stage_is_one_class(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A dead band (|x| < width reads 0), written as one Stage subclass and registered: the scenario checks its
+    keys, the chain runs it, and a Co-Simulation run without its C side takes the Python loop and says so."""
+    import yaml
+
+    from conftest import test_fmu
+    from orchestrator import scenario as scenario_module
+    from orchestrator import sensors
+    from orchestrator.runner import run_scenario
+
+    class DeadBand(sensors.Stage):
+        kind = "dead_band"
+        fields = {"width": (scenario_module.POSITIVE, True, None)}
+
+        def __init__(self, width: float) -> None:
+            self.width = width
+
+        @classmethod
+        def make(cls, spec, step, seed, signal, index):  # type: ignore[no-untyped-def]
+            return cls(spec["width"])
+
+        def __call__(self, t: float, x: float) -> float:
+            return 0.0 if abs(x) < self.width else x
+
+    monkeypatch.setitem(sensors.STAGES, "dead_band", DeadBand)
+    x = np.array([0.05, -0.2, 0.09, 0.3])
+    assert list(_run([{"type": "dead_band", "width": 0.1}], x)) == [0.0, -0.2, 0.0, 0.3]
+    data = {"plant": {"fmu": str(test_fmu("orch_first_order")), "interface": "co_simulation",
+                      "parameters": {"a": 2.0, "b": 3.0}},
+            "controllers": {"ctrl": {"fmu": str(test_fmu("orch_p_controller")), "parameters": {"K": 4.0, "r": 0.5}}},
+            "connections": [{"from": "plant.x", "to": "ctrl.y"}, {"from": "ctrl.u", "to": "plant.u"}],
+            "sensors": {"x": [{"type": "dead_band", "width": 0.6}]},
+            "stop_time": 0.5, "report": False, "record": ["x", "ctrl.y"]}
+    path = tmp_path / "dead_band.yaml"
+    path.write_text(yaml.safe_dump(data))
+    summary = run_scenario(path, tmp_path / "out", progress=False)
+    assert summary["status"] == "completed"
+    assert any("dead_band, which has no C implementation" in w for w in summary["warnings"])
+    from orchestrator.recorder import read_csv
+
+    columns = read_csv(tmp_path / "out" / "result.csv")
+    x, sensed = columns["x"][:-1], columns["ctrl.y"][:-1]  # the last row: no controller step, its input as before
+    assert np.array_equal(sensed, np.where(np.abs(x) < 0.6, 0.0, x)) and np.any(sensed == 0.0) and np.any(sensed > 0)
+    data["sensors"]["x"] = [{"type": "dead_band"}]
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(Exception, match="width"):
+        run_scenario(path, tmp_path / "bad", progress=False)
