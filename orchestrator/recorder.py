@@ -30,11 +30,13 @@ from orchestrator import batch
 
 __all__ = ["Recorder", "read_csv"]
 
+BLOCK_ROWS = 1024  # rows handed to the writer at once (fewer, larger writes cost less CPU per row)
+
 
 class Recorder:
     """Writes time + the recorded columns; keeps the rows for metrics and the report (``arrays``)."""
 
-    def __init__(self, path: Path | None, names: list[str], block_rows: int = 256,
+    def __init__(self, path: Path | None, names: list[str], block_rows: int = BLOCK_ROWS,
                  flush_seconds: float = 0.5, shared: SharedRows | None = None) -> None:
         self.names = names
         self.path = path

@@ -110,10 +110,11 @@ def test_walking_trial_steps_in_c(built_fmus: Path, tmp_path: Path, monkeypatch:
 
     monkeypatch.setattr(plant.CsPlant, "advance", python_advance)
     monkeypatch.setattr(csloop.CsLoop, "run", c_run)
-    summary = run_scenario(WALK, tmp_path / "c", ["report=false", CS, "stop_time=3.0"], progress=False)
-    assert summary["status"] == "completed" and summary["steps"] == 600
+    summary = run_scenario(WALK, tmp_path / "c", ["report=false", CS, "stop_time=12.0"], progress=False)
+    assert summary["status"] == "completed" and summary["steps"] == 2400
     assert -1 not in calls
-    assert calls.count(csloop.BLOCK) == 600 // 256 and calls[-1] == csloop.END and len(calls) == 600 // 256 + 1
+    blocks = 2400 // recorder.BLOCK_ROWS
+    assert blocks >= 2 and calls.count(csloop.BLOCK) == blocks and calls[-1] == csloop.END and len(calls) == blocks + 1
     calls.clear()
     init = recorder.Recorder.__init__
 
@@ -122,11 +123,11 @@ def test_walking_trial_steps_in_c(built_fmus: Path, tmp_path: Path, monkeypatch:
         self.flush_seconds = 0.0
 
     monkeypatch.setattr(recorder.Recorder, "__init__", writes_every_row)
-    summary = run_scenario(WALK, tmp_path / "rows", ["report=false", CS, "stop_time=3.0"], progress=False)
-    assert calls.count(csloop.BLOCK) == 600 and calls[-1] == csloop.END
+    summary = run_scenario(WALK, tmp_path / "rows", ["report=false", CS, "stop_time=12.0"], progress=False)
+    assert calls.count(csloop.BLOCK) == 2400 and calls[-1] == csloop.END
     monkeypatch.undo()
     monkeypatch.setattr(csloop, "build", lambda master: None)
-    run_scenario(WALK, tmp_path / "python", ["report=false", CS, "stop_time=3.0"], progress=False)
+    run_scenario(WALK, tmp_path / "python", ["report=false", CS, "stop_time=12.0"], progress=False)
     assert _text(tmp_path / "c") == _text(tmp_path / "rows") == _text(tmp_path / "python")
 
 
