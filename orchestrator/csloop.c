@@ -479,13 +479,6 @@ static PyObject *py_run(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return Py_BuildValue("(llllll)", o.code, o.k, o.phase, o.rows, o.list, o.failed);
 }
 
-static PyObject *py_set_beacon(PyObject *self, PyObject *address) {
-    (void)self;
-    beacon = (volatile Beacon *)PyLong_AsVoidPtr(address);
-    if (PyErr_Occurred()) return NULL;
-    Py_RETURN_NONE;
-}
-
 static PyObject *py_describe(PyObject *self, PyObject *unused) {
     (void)self;
     (void)unused;

@@ -89,13 +89,6 @@ static PyObject *py_exit_at_once(PyObject *self, PyObject *unused) {
     Py_RETURN_NONE;
 }
 
-static PyObject *py_set_beacon(PyObject *self, PyObject *address) {
-    (void)self;
-    beacon = (volatile Beacon *)PyLong_AsVoidPtr(address);
-    if (PyErr_Occurred()) return NULL;
-    Py_RETURN_NONE;
-}
-
 static PyObject *py_describe(PyObject *self, PyObject *unused) {
     (void)self;
     (void)unused;
