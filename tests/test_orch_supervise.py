@@ -52,7 +52,7 @@ def test_a_misbehaving_controller_fails_the_run_and_keeps_its_rows(crashing: Pat
                            progress=False)
     assert healthy["status"] == "completed"
     summary = run_scenario(crashing, tmp_path / "bad", [*sets, f"controllers.ctrl.parameters.crash_mode={mode}"],
-                           progress=False, supervised=Limits(call_timeout=1.0))
+                           progress=False, supervised=Limits(call_timeout=1.0, timeout=60.0))
     assert summary["status"] == "failed"
     assert summary["reason"] == f"ctrl: fmi2DoStep {MODES[mode]} at t = {CRASH_TIME:.3f} s"
     on_disk = json.loads((tmp_path / "bad" / "summary.json").read_text())
@@ -67,7 +67,9 @@ def test_a_supervised_run_writes_what_an_unsupervised_one_writes(built_fmus: Pat
     for interface in ("model_exchange", "co_simulation"):
         sets = ["report=false", f"plant.interface={interface}"]
         plain = run_scenario(stand, tmp_path / f"plain_{interface}", sets, progress=False)
-        watched = run_scenario(stand, tmp_path / f"watched_{interface}", sets, progress=False, supervised=Limits())
+        # after a run in this process: whatever it set up (the writer's library too) must work in the fork
+        watched = run_scenario(stand, tmp_path / f"watched_{interface}", sets, progress=False,
+                               supervised=Limits(timeout=60.0))
         assert plain["status"] == watched["status"] == "completed"
         assert (tmp_path / f"plain_{interface}" / "result.csv").read_bytes() == \
             (tmp_path / f"watched_{interface}" / "result.csv").read_bytes()
