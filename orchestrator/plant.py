@@ -27,7 +27,7 @@ from __future__ import annotations
 import ctypes
 import math
 from collections.abc import Callable
-from ctypes import POINTER, byref, c_double, c_int, c_void_p, cast
+from ctypes import POINTER, byref, c_double, c_int, c_void_p
 from itertools import compress
 from operator import ne
 from dataclasses import dataclass

@@ -10,7 +10,6 @@ that events, noise, filters and delays are on the path too.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Any
 
